@@ -1,0 +1,120 @@
+// Path selection by dynamic programming, checked against brute-force enumeration.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "algo/path.h"
+
+using namespace posegraph;
+
+namespace {
+struct SmallGraph {
+  std::vector<std::uint32_t> off, adj;
+  AdjacencyView view() const { return {off, adj}; }
+};
+
+SmallGraph random_graph(int n, double p, std::mt19937& rng) {
+  std::vector<std::vector<std::uint32_t>> a(static_cast<std::size_t>(n));
+  std::bernoulli_distribution coin(p);
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (coin(rng)) a[i].push_back(j), a[j].push_back(i);
+  SmallGraph g;
+  g.off.push_back(0);
+  for (auto& l : a) {
+    std::sort(l.begin(), l.end());
+    g.adj.insert(g.adj.end(), l.begin(), l.end());
+    g.off.push_back(static_cast<std::uint32_t>(g.adj.size()));
+  }
+  return g;
+}
+
+bool adjacent_or_same(const AdjacencyView& g, std::uint32_t a, std::uint32_t b) {
+  if (a == b) return true;
+  for (std::uint32_t u : g.neighbours(static_cast<int>(a)))
+    if (u == b) return true;
+  return false;
+}
+}  // namespace
+
+TEST(PathSelection, MatchesBruteForceOnRandomSmallGraphs) {
+  std::mt19937 rng(7);
+  int compared = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int n = 3 + trial % 5;
+    const int frames = 1 + trial % 5;
+    SmallGraph g = random_graph(n, 0.4, rng);
+    std::uniform_int_distribution<int> score(-kScoreOne, kScoreOne);
+    std::bernoulli_distribution keep(trial % 2 ? 1.0 : 0.7);  // half the trials drop states
+    std::vector<std::vector<Scored>> st(static_cast<std::size_t>(frames));
+    for (auto& f : st) {
+      for (int v = 0; v < n; ++v)
+        if (keep(rng)) f.push_back({static_cast<std::uint32_t>(v), score(rng)});
+      if (f.empty()) f.push_back({0, score(rng)});
+    }
+    std::vector<std::span<const Scored>> views(st.begin(), st.end());
+    const int start = trial % n;
+    const std::int64_t brute = brute_force_best_total(g.view(), start, views);
+    PathSelector sel(n, frames, n);
+    std::vector<std::uint32_t> path(static_cast<std::size_t>(frames));
+    const PathResult r = sel.best_path(g.view(), start, views, path);
+    ASSERT_TRUE(r.valid);
+    if (r.restarts == 0) {
+      ++compared;
+      EXPECT_EQ(r.total, brute) << "trial " << trial;
+      // The path is feasible and its scores add up to the total.
+      EXPECT_TRUE(adjacent_or_same(g.view(), static_cast<std::uint32_t>(start), path[0]));
+      std::int64_t sum = 0;
+      for (int k = 0; k < frames; ++k) {
+        if (k) {
+          EXPECT_TRUE(adjacent_or_same(g.view(), path[k - 1], path[k]));
+        }
+        bool found = false;
+        for (const Scored& s : st[k])
+          if (s.node == path[k]) sum += s.score, found = true;
+        EXPECT_TRUE(found);
+      }
+      EXPECT_EQ(sum, r.total);
+    } else {
+      // Only when no feasible path exists does the selector restart.
+      EXPECT_EQ(brute, std::numeric_limits<std::int64_t>::min()) << "trial " << trial;
+    }
+  }
+  EXPECT_GT(compared, 300);
+}
+
+TEST(PathSelection, LookAheadAvoidsAGreedyWrongTurn) {
+  // Line graph 0 - 1 - 2 and 0 - 3 - 4 (two branches from 0). Frame 0 slightly prefers 3, but
+  // frames 1-2 strongly favour the other branch: the window picks 1 where greedy picks 3.
+  SmallGraph g;
+  g.off = {0, 2, 4, 5, 7, 8};
+  g.adj = {1, 3, 0, 2, 1, 0, 4, 3};
+  auto all = [](std::initializer_list<Score> s) {
+    std::vector<Scored> v;
+    std::uint32_t i = 0;
+    for (Score x : s) v.push_back({i++, x});
+    return v;
+  };
+  std::vector<std::vector<Scored>> st{all({0, 900, 0, 1000, 0}), all({0, 500, 2000, 0, 100}),
+                                      all({0, 0, 3000, 0, 200})};
+  std::vector<std::span<const Scored>> views(st.begin(), st.end());
+  PathSelector sel(5, 3, 5);
+  std::vector<std::uint32_t> path(3);
+  ASSERT_TRUE(sel.best_path(g.view(), 0, views, path).valid);
+  EXPECT_EQ(path, (std::vector<std::uint32_t>{1, 2, 2}));
+  std::vector<std::uint32_t> one(1);
+  ASSERT_TRUE(sel.best_path(g.view(), 0, std::span(views).first(1), one).valid);
+  EXPECT_EQ(one[0], 3u);  // greedy (window of one frame)
+}
+
+TEST(PathSelection, StayingWinsTies) {
+  SmallGraph g;
+  g.off = {0, 1, 2};
+  g.adj = {1, 0};
+  std::vector<std::vector<Scored>> st{{{0, 100}, {1, 100}}, {{0, 100}, {1, 100}}};
+  std::vector<std::span<const Scored>> views(st.begin(), st.end());
+  PathSelector sel(2, 2, 2);
+  std::vector<std::uint32_t> path(2);
+  ASSERT_TRUE(sel.best_path(g.view(), 1, views, path).valid);
+  EXPECT_EQ(path[0], path[1]);
+}

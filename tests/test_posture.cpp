@@ -1,0 +1,97 @@
+// Posture vectors, thinning (METHOD.md §1, checked against hand-computed examples) and edges.
+#include <gtest/gtest.h>
+
+#include "algo/posture.h"
+
+using namespace posegraph;
+
+namespace {
+PostureSet points_1d(std::initializer_list<float> xs) {
+  PostureSet s;
+  s.dims = 2;
+  for (float x : xs) s.vectors.insert(s.vectors.end(), {x, 0.0f});
+  return s;
+}
+}  // namespace
+
+TEST(Thinning, DeletesWithinThresholdAndMovesToClosestRemaining) {
+  // Values 0, 1, 2.5, 3, 7, 7.4 with threshold 1 from key 0:
+  //   key 0   deletes 1 (distance exactly 1: "at or below"); closest left: 2.5
+  //   key 2.5 deletes 3;                                      closest left: 7
+  //   key 7   deletes 7.4; pool empty.
+  const PostureSet s = points_1d({0, 1, 2.5f, 3, 7, 7.4f});
+  EXPECT_EQ(thin_postures(s, 1.0, 0), (std::vector<int>{0, 2, 4}));
+}
+
+TEST(Thinning, NextKeyIsTheClosestNotTheNextInOrder) {
+  // A=0, B=5, C=2, D=2.6, threshold 0.5: nothing is deleted; the order follows proximity:
+  // A -> C (2 away) -> D (0.6 from C) -> B.
+  const PostureSet s = points_1d({0, 5, 2, 2.6f});
+  EXPECT_EQ(thin_postures(s, 0.5, 0), (std::vector<int>{0, 2, 3, 1}));
+  // Starting elsewhere changes the result: key B first -> D -> C -> A.
+  EXPECT_EQ(thin_postures(s, 0.5, 1), (std::vector<int>{1, 3, 2, 0}));
+}
+
+TEST(Thinning, EveryPostureIsWithinThresholdOfSomeNode) {
+  PostureSet s;
+  s.dims = 3;
+  unsigned x = 12345;
+  for (int i = 0; i < 500; ++i)
+    for (int d = 0; d < 3; ++d) {
+      x = x * 1103515245u + 12345u;
+      s.vectors.push_back(static_cast<float>((x >> 8) % 1000) / 100.0f);
+    }
+  const double t = 1.5;
+  const auto nodes = thin_postures(s, t, 0);
+  ASSERT_FALSE(nodes.empty());
+  EXPECT_LT(nodes.size(), 500u);
+  for (int i = 0; i < s.size(); ++i) {
+    double best = 1e9;
+    for (int n : nodes) best = std::min<double>(best, posture_distance(s.vec(i), s.vec(n)));
+    // A deleted posture was within t of the key that deleted it.
+    EXPECT_LE(best, t + 1e-6) << "posture " << i;
+  }
+  // Nodes are pairwise further apart than t (each was left in the pool by every earlier key).
+  for (std::size_t a = 0; a < nodes.size(); ++a)
+    for (std::size_t b = a + 1; b < nodes.size(); ++b) EXPECT_GT(posture_distance(s.vec(nodes[a]), s.vec(nodes[b])), t);
+}
+
+TEST(Edges, ConnectPairsWithinThreshold) {
+  const PostureSet s = points_1d({0, 5, 2, 2.6f});
+  const std::vector<int> nodes{0, 2, 3, 1};
+  const auto adj = threshold_edges(s, nodes, 0.7);
+  ASSERT_EQ(adj.size(), 4u);
+  EXPECT_TRUE(adj[0].empty());
+  EXPECT_EQ(adj[1], (std::vector<std::uint32_t>{2}));  // C - D
+  EXPECT_EQ(adj[2], (std::vector<std::uint32_t>{1}));
+  EXPECT_TRUE(adj[3].empty());
+  const auto all = threshold_edges(s, nodes, 10.0);
+  for (const auto& a : all) EXPECT_EQ(a.size(), 3u);
+}
+
+TEST(PostureVector, HipsRelativeAndKeepsOrientation) {
+  Skeleton sk;
+  Joint root;
+  root.name = "Hips";
+  root.channels = {Channel::Xposition, Channel::Yposition, Channel::Zposition, Channel::Yrotation};
+  root.first_channel = 0;
+  Joint child;
+  child.name = "Nose";
+  child.parent = 0;
+  child.offset = {0, 0, 1};
+  child.first_channel = 4;
+  sk.joints = {root, child};
+  sk.channel_count = 4;
+  std::vector<Vec3> scratch(2);
+  std::vector<float> v(6);
+  const std::vector<double> facing{10, 20, 30, 0};
+  posture_vector(sk, facing, 2.0, scratch, v);
+  EXPECT_FLOAT_EQ(v[0], 0);  // translation removed
+  EXPECT_FLOAT_EQ(v[1], 0);
+  EXPECT_FLOAT_EQ(v[2], 0);
+  EXPECT_NEAR(v[5], 2.0f, 1e-6);                                                 // scaled offset
+  const std::vector<double> turned{10, 20, 30, 90};
+  posture_vector(sk, turned, 2.0, scratch, v);
+  EXPECT_NEAR(v[3], 2.0f, 1e-6);  // facing +X now: orientation is part of the posture
+  EXPECT_NEAR(v[5], 0.0f, 1e-6);
+}
