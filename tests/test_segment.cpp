@@ -1,0 +1,403 @@
+#include "algo/segment.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "algo/render.h"
+
+using namespace posegraph;
+
+namespace {
+
+struct JointSpec {
+  const char* name;
+  const char* parent;
+  Vec3 offset;
+  bool end = false;
+  Vec3 end_site{};
+};
+
+// A CMU-named adult (~1.75 m) standing at the origin in the T-pose, in metres.
+Skeleton person() {
+  const std::vector<JointSpec> spec = {
+      {"Hips", nullptr, {0, 1.05, 0}},
+      {"LHipJoint", "Hips", {0, 0, 0}},
+      {"LeftUpLeg", "LHipJoint", {0.10, -0.10, 0}},
+      {"LeftLeg", "LeftUpLeg", {0.03, -0.44, 0}},
+      {"LeftFoot", "LeftLeg", {0, -0.43, 0}},
+      {"LeftToeBase", "LeftFoot", {0, -0.05, 0.12}, true, {0, 0, 0.06}},
+      {"RHipJoint", "Hips", {0, 0, 0}},
+      {"RightUpLeg", "RHipJoint", {-0.10, -0.10, 0}},
+      {"RightLeg", "RightUpLeg", {-0.03, -0.44, 0}},
+      {"RightFoot", "RightLeg", {0, -0.43, 0}},
+      {"RightToeBase", "RightFoot", {0, -0.05, 0.12}, true, {0, 0, 0.06}},
+      {"LowerBack", "Hips", {0, 0, 0}},
+      {"Spine", "LowerBack", {0, 0.14, 0}},
+      {"Spine1", "Spine", {0, 0.14, 0}},
+      {"Neck", "Spine1", {0, 0, 0}},
+      {"Neck1", "Neck", {0, 0.10, 0}},
+      {"Head", "Neck1", {0, 0.10, 0}, true, {0, 0.11, 0}},
+      {"LeftShoulder", "Spine1", {0, 0, 0}},
+      {"LeftArm", "LeftShoulder", {0.19, 0.05, 0}},
+      {"LeftForeArm", "LeftArm", {0.29, -0.05, 0}},
+      {"LeftHand", "LeftForeArm", {0.25, -0.05, 0}, true, {0.09, 0, 0}},
+      {"RightShoulder", "Spine1", {0, 0, 0}},
+      {"RightArm", "RightShoulder", {-0.19, 0.05, 0}},
+      {"RightForeArm", "RightArm", {-0.29, -0.05, 0}},
+      {"RightHand", "RightForeArm", {-0.25, -0.05, 0}, true, {-0.09, 0, 0}},
+  };
+  Skeleton s;
+  for (const JointSpec& j : spec) {
+    Joint jt;
+    jt.name = j.name;
+    jt.offset = j.offset;
+    jt.has_end_site = j.end;
+    jt.end_site = j.end_site;
+    if (j.parent)
+      for (std::size_t i = 0; i < s.joints.size(); ++i)
+        if (s.joints[i].name == j.parent) jt.parent = static_cast<int>(i);
+    s.joints.push_back(jt);
+  }
+  return s;
+}
+
+std::vector<Vec3> rest_points(const Skeleton& s) {
+  const std::size_t n = s.joints.size();
+  std::vector<Vec3> p(2 * n);
+  for (std::size_t j = 0; j < n; ++j)
+    p[j] = (s.joints[j].parent >= 0 ? p[s.joints[j].parent] : Vec3{}) + s.joints[j].offset;
+  for (std::size_t j = 0; j < n; ++j) p[n + j] = p[j] + s.joints[j].end_site;
+  return p;
+}
+
+double iou(const Image8& a, const Image8& b) {
+  long inter = 0, uni = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    const bool x = a.data[i] != 0, y = b.data[i] != 0;
+    inter += x && y;
+    uni += x || y;
+  }
+  return uni ? static_cast<double>(inter) / static_cast<double>(uni) : 1.0;
+}
+
+Rect bbox(const Image8& m) {
+  int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x)
+      if (m.row(y)[x])
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  return x1 < 0 ? Rect{} : Rect{x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+int count(const Image8& m) {
+  return static_cast<int>(
+      std::count_if(m.data.begin(), m.data.end(), [](std::uint8_t v) { return v != 0; }));
+}
+
+// I420 planes of a BGR image, through OpenCV.
+struct Yuv {
+  int w = 0, h = 0;
+  std::vector<std::uint8_t> y, u, v, uv;  // uv: NV12 interleaved
+  FrameView i420() const {
+    FrameView f;
+    f.format = PixelFormat::YUV420;
+    f.width = w, f.height = h;
+    f.planes[0] = y.data(), f.planes[1] = u.data(), f.planes[2] = v.data();
+    f.strides[0] = w, f.strides[1] = w / 2, f.strides[2] = w / 2;
+    return f;
+  }
+  FrameView nv12() const {
+    FrameView f;
+    f.format = PixelFormat::NV12;
+    f.width = w, f.height = h;
+    f.planes[0] = y.data(), f.planes[1] = uv.data();
+    f.strides[0] = w, f.strides[1] = w;
+    return f;
+  }
+};
+
+Yuv to_yuv(const Image8& bgr) {
+  cv::Mat src(bgr.height, bgr.width, CV_8UC3, const_cast<std::uint8_t*>(bgr.data.data()));
+  cv::Mat i420;
+  cv::cvtColor(src, i420, cv::COLOR_BGR2YUV_I420);
+  Yuv out;
+  out.w = bgr.width, out.h = bgr.height;
+  const std::size_t ys = static_cast<std::size_t>(out.w) * out.h, cs = ys / 4;
+  const std::uint8_t* p = i420.ptr<std::uint8_t>();
+  out.y.assign(p, p + ys);
+  out.u.assign(p + ys, p + ys + cs);
+  out.v.assign(p + ys + cs, p + ys + 2 * cs);
+  out.uv.resize(2 * cs);
+  for (std::size_t i = 0; i < cs; ++i) out.uv[2 * i] = out.u[i], out.uv[2 * i + 1] = out.v[i];
+  return out;
+}
+
+class SegmentTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const Skeleton s = person();
+    const BodyModel model(s);
+    SilhouetteRenderer(model, Camera{}).render(rest_points(s), truth, &parts);
+    opt.gradient = 0.5;
+    opt.noise_sigma = 6;
+    compose_green_screen(truth, &parts, opt, frame);
+  }
+  Image8 truth, parts, frame;
+  GreenScreenOptions opt;
+};
+
+}  // namespace
+
+TEST_F(SegmentTest, CleanRenderedFrame) {
+  ASSERT_GT(count(truth), 5000);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_GE(iou(sil.mask, truth), 0.97);
+  EXPECT_EQ(sil.area, count(sil.mask));
+  EXPECT_EQ(sil.box, bbox(sil.mask));
+  const Rect tb = bbox(truth);
+  EXPECT_NEAR(sil.box.x, tb.x, 2);
+  EXPECT_NEAR(sil.box.y, tb.y, 2);
+  EXPECT_NEAR(sil.box.width, tb.width, 3);
+  EXPECT_NEAR(sil.box.height, tb.height, 3);
+  for (std::uint8_t v : sil.mask.data) ASSERT_TRUE(v == 0 || v == 255);
+  // The gap between the legs touches the box border: it is background, not a hole.
+  const int knee_y = tb.y + tb.height * 80 / 100;
+  EXPECT_EQ(truth.row(knee_y)[320], 0);
+  EXPECT_EQ(sil.mask.row(knee_y)[320], 0);
+
+  // Steady state: the output buffer is reused.
+  const std::uint8_t* buf = sil.mask.data.data();
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(buf, sil.mask.data.data());
+}
+
+TEST_F(SegmentTest, RgbOrderGivesTheSameMask) {
+  Image8 rgb = frame;
+  for (std::size_t i = 0; i < rgb.data.size(); i += 3) std::swap(rgb.data[i], rgb.data[i + 2]);
+  FrameView v = rgb.view_bgr();
+  v.format = PixelFormat::RGB24;
+  Segmenter seg(640, 480);
+  Silhouette a, b;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), a));
+  ASSERT_TRUE(seg.segment(v, b));
+  EXPECT_EQ(a.mask.data, b.mask.data);
+}
+
+TEST_F(SegmentTest, SurvivesJpegRoundTrip) {
+  cv::Mat src(frame.height, frame.width, CV_8UC3, frame.data.data());
+  std::vector<std::uint8_t> jpg;
+  ASSERT_TRUE(cv::imencode(".jpg", src, jpg, {cv::IMWRITE_JPEG_QUALITY, 75}));
+  cv::Mat dec = cv::imdecode(jpg, cv::IMREAD_COLOR);
+  ASSERT_EQ(dec.cols, 640);
+  ASSERT_TRUE(dec.isContinuous());
+  Image8 img(640, 480, 3);
+  std::memcpy(img.data.data(), dec.data, img.data.size());
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(img.view_bgr(), sil));
+  EXPECT_GE(iou(sil.mask, truth), 0.97);
+}
+
+TEST_F(SegmentTest, YuvFormatsAgreeWithBgr) {
+  const Yuv yuv = to_yuv(frame);
+  // The NV12 planes decode to the same picture as the I420 ones.
+  {
+    cv::Mat nv(480 * 3 / 2, 640, CV_8UC1), i4(480 * 3 / 2, 640, CV_8UC1);
+    std::memcpy(nv.data, yuv.y.data(), yuv.y.size());
+    std::memcpy(nv.data + yuv.y.size(), yuv.uv.data(), yuv.uv.size());
+    std::memcpy(i4.data, yuv.y.data(), yuv.y.size());
+    std::memcpy(i4.data + yuv.y.size(), yuv.u.data(), yuv.u.size());
+    std::memcpy(i4.data + yuv.y.size() + yuv.u.size(), yuv.v.data(), yuv.v.size());
+    cv::Mat a, b;
+    cv::cvtColor(nv, a, cv::COLOR_YUV2BGR_NV12);
+    cv::cvtColor(i4, b, cv::COLOR_YUV2BGR_I420);
+    ASSERT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  }
+  Segmenter seg(640, 480);
+  Silhouette a, b;
+  ASSERT_TRUE(seg.segment(yuv.i420(), a));
+  ASSERT_TRUE(seg.segment(yuv.nv12(), b));
+  EXPECT_GE(iou(a.mask, truth), 0.97);
+  EXPECT_GE(iou(b.mask, truth), 0.97);
+  EXPECT_EQ(a.mask.data, b.mask.data);
+  EXPECT_EQ(a.box, b.box);
+}
+
+TEST_F(SegmentTest, KeepsLargestComponentOnly) {
+  // Specks and a larger non-green blob elsewhere.
+  auto paint = [&](int x0, int y0, int size) {
+    for (int y = y0; y < y0 + size; ++y)
+      for (int x = x0; x < x0 + size; ++x) {
+        std::uint8_t* p = frame.row(y) + 3 * x;
+        p[0] = 60, p[1] = 60, p[2] = 160;
+      }
+  };
+  paint(20, 20, 2);
+  paint(600, 40, 3);
+  paint(50, 400, 4);
+  paint(560, 420, 30);  // 900 px: above min_person_pixels, still not the largest
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.mask.row(435)[575], 0);
+  EXPECT_EQ(sil.mask.row(401)[51], 0);
+  EXPECT_GE(iou(sil.mask, truth), 0.97);
+  const Rect tb = bbox(truth);
+  EXPECT_NEAR(sil.box.width, tb.width, 3);
+  EXPECT_NEAR(sil.box.height, tb.height, 3);
+
+  // Without denoising, isolated specks still never join the person.
+  SegmentOptions o;
+  o.denoise = false;
+  Segmenter raw(640, 480, o);
+  ASSERT_TRUE(raw.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.mask.row(21)[21], 0);
+  EXPECT_EQ(sil.mask.row(435)[575], 0);
+  EXPECT_GE(iou(sil.mask, truth), 0.95);
+}
+
+TEST_F(SegmentTest, FillsSmallHolesOnly) {
+  const Rect tb = bbox(truth);
+  const int cy = tb.y + tb.height * 30 / 100;  // chest
+  ASSERT_EQ(truth.row(cy)[320], 255);
+  // A 6x6 green hole in the chest.
+  for (int y = cy - 3; y < cy + 3; ++y)
+    for (int x = 317; x < 323; ++x) {
+      std::uint8_t* p = frame.row(y) + 3 * x;
+      p[0] = 40, p[1] = 170, p[2] = 50;
+    }
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.mask.row(cy)[320], 255);
+  EXPECT_EQ(sil.area, count(sil.mask));
+  EXPECT_GE(iou(sil.mask, truth), 0.97);
+
+  // Without hole filling the same hole stays open.
+  SegmentOptions o;
+  o.max_hole_pixels = 0;
+  Segmenter keep(640, 480, o);
+  ASSERT_TRUE(keep.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.mask.row(cy)[320], 0);
+}
+
+TEST(Segment, HoleSizeLimitAndBoxBorder) {
+  // A 100x100 square with a 10x10 hole (filled) and a 30x30 hole (900 px > 600, kept); and a
+  // notch open to the box border (kept).
+  Image8 img(200, 160, 3);
+  for (int y = 0; y < 160; ++y)
+    for (int x = 0; x < 200; ++x) {
+      const bool person = x >= 50 && x < 150 && y >= 30 && y < 130;
+      const bool small_hole = x >= 60 && x < 70 && y >= 40 && y < 50;
+      const bool big_hole = x >= 100 && x < 130 && y >= 80 && y < 110;
+      const bool notch = x >= 50 && x < 58 && y >= 70 && y < 80;
+      const bool fg = person && !small_hole && !big_hole && !notch;
+      std::uint8_t* p = img.row(y) + 3 * x;
+      p[0] = fg ? 200 : 40, p[1] = fg ? 60 : 170, p[2] = fg ? 60 : 50;
+    }
+  Segmenter seg(200, 160);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(img.view_bgr(), sil));
+  EXPECT_EQ(sil.box, (Rect{50, 30, 100, 100}));
+  EXPECT_EQ(sil.mask.row(45)[65], 255);  // small hole filled
+  EXPECT_EQ(sil.mask.row(95)[115], 0);   // big hole kept
+  EXPECT_EQ(sil.mask.row(75)[52], 0);    // notch touches the box border
+  EXPECT_EQ(sil.area, 100 * 100 - 900 - 80);
+  EXPECT_EQ(sil.area, count(sil.mask));
+}
+
+TEST(Segment, EightConnectedAndMinimumSize) {
+  // Two squares touching at one corner are one component.
+  Image8 img(100, 100, 3);
+  for (int y = 0; y < 100; ++y)
+    for (int x = 0; x < 100; ++x) {
+      const bool fg =
+          (x >= 10 && x < 40 && y >= 10 && y < 40) || (x >= 40 && x < 70 && y >= 40 && y < 70);
+      std::uint8_t* p = img.row(y) + 3 * x;
+      p[0] = fg ? 90 : 40, p[1] = fg ? 80 : 170, p[2] = fg ? 200 : 50;
+    }
+  SegmentOptions o;
+  o.denoise = false;
+  Segmenter seg(100, 100, o);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(img.view_bgr(), sil));
+  EXPECT_EQ(sil.area, 1800);
+  EXPECT_EQ(sil.box, (Rect{10, 10, 60, 60}));
+  o.min_person_pixels = 1801;
+  Segmenter strict(100, 100, o);
+  EXPECT_FALSE(strict.segment(img.view_bgr(), sil));
+  EXPECT_TRUE(sil.box.empty());
+  EXPECT_EQ(sil.area, 0);
+}
+
+TEST(Segment, EmptyGreenFrameHasNoPerson) {
+  Image8 mask(640, 480, 1, 0), frame;
+  GreenScreenOptions g;
+  g.gradient = 0.5;
+  g.noise_sigma = 6;
+  compose_green_screen(mask, nullptr, g, frame);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  EXPECT_FALSE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_TRUE(sil.box.empty());
+  EXPECT_EQ(sil.area, 0);
+  const Yuv yuv = to_yuv(frame);
+  EXPECT_FALSE(seg.segment(yuv.i420(), sil));
+  EXPECT_FALSE(seg.segment(yuv.nv12(), sil));
+}
+
+TEST_F(SegmentTest, RefusesWrongFrames) {
+  Segmenter seg(320, 240);
+  Silhouette sil;
+  EXPECT_FALSE(seg.segment(frame.view_bgr(), sil));  // 640x480 frame
+  EXPECT_TRUE(sil.box.empty());
+  Segmenter ok(640, 480);
+  FrameView v = frame.view_bgr();
+  v.strides[0] = 640;  // too small for BGR24
+  EXPECT_FALSE(ok.segment(v, sil));
+  v = frame.view_bgr();
+  v.planes[0] = nullptr;
+  EXPECT_FALSE(ok.segment(v, sil));
+  v = frame.view_bgr();
+  v.format = PixelFormat::YUV420;  // missing chroma planes
+  EXPECT_FALSE(ok.segment(v, sil));
+  v.format = static_cast<PixelFormat>(42);
+  v.planes[1] = v.planes[2] = v.planes[0];
+  v.strides[1] = v.strides[2] = 640;
+  EXPECT_FALSE(ok.segment(v, sil));
+  // After a good frame, a failure leaves an empty mask and box.
+  ASSERT_TRUE(ok.segment(frame.view_bgr(), sil));
+  EXPECT_FALSE(ok.segment(Image8(640, 479, 3).view_bgr(), sil));
+  EXPECT_EQ(count(sil.mask), 0);
+}
+
+TEST_F(SegmentTest, OddSizesAndStrides) {
+  // A 639x479 crop read with the full frame's stride, as YUV with odd chroma extents too.
+  FrameView v = frame.view_bgr();
+  v.width = 639, v.height = 479;
+  Segmenter seg(639, 479);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(v, sil));
+  EXPECT_EQ(sil.mask.width, 639);
+  int diff = 0;
+  for (int y = 0; y < 479; ++y)
+    for (int x = 0; x < 639; ++x) diff += (sil.mask.row(y)[x] != 0) != (truth.row(y)[x] != 0);
+  EXPECT_LT(diff, count(truth) * 3 / 100);
+  const Yuv yuv = to_yuv(frame);
+  FrameView y = yuv.i420();
+  y.width = 639, y.height = 479;
+  ASSERT_TRUE(seg.segment(y, sil));
+  EXPECT_LT(std::abs(sil.area - count(truth)), count(truth) * 3 / 100);
+}
+
