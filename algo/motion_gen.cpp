@@ -514,3 +514,19 @@ Motion generate_demo_motion(const GenOptions& opt) {
 }
 
 }  // namespace posegraph
+
+namespace posegraph {
+
+std::vector<Motion> generate_training_set(unsigned seeds, double seconds) {
+  std::vector<Motion> out;
+  for (unsigned seed = 1; seed <= seeds; ++seed)
+    for (MotionKind k : all_motion_kinds()) {
+      GenOptions go;
+      go.seed = seed;
+      go.seconds = seconds;
+      out.push_back(generate_motion(k, go));
+    }
+  return out;
+}
+
+}  // namespace posegraph

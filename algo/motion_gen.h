@@ -38,3 +38,11 @@ Motion generate_motion(MotionKind kind, const GenOptions& opt = {});
 Motion generate_demo_motion(const GenOptions& opt = {});
 
 }  // namespace posegraph
+
+namespace posegraph {
+
+// The self-contained training set: every kind, performed with seeds 1..seeds, `seconds` long.
+// The demo, the tests and the benchmarks build their graphs from it when no CMU data is there.
+std::vector<Motion> generate_training_set(unsigned seeds, double seconds);
+
+}  // namespace posegraph

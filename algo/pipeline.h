@@ -26,7 +26,7 @@ void pose_points(const Skeleton& skel, std::span<const double> frame, double sca
 struct BuildOptions {
   double scale = 0.056444;
   double fps = 30;              // postures are sampled at this rate (<= 0: every frame)
-  double node_threshold = 0.5;  // metres, over the whole posture vector
+  double node_threshold = 0.55;  // metres, over the whole posture vector (~1,400 nodes from CMU)
   double edge_threshold = 1.2;
   CanonicalSize canonical{32, 48};
   int threads = 0;  // 0: hardware concurrency

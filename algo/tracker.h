@@ -33,7 +33,7 @@ struct TrackerOptions {
   int hypotheses = 24;               // best end states kept as the next frame's seeds
   int hops = 2;                      // candidate neighbourhood radius around the hypotheses
   Score margin = kScoreOne / 5;      // candidates further than this below the best are dropped
-  Score lost_score = kScoreOne * 6 / 10;  // confidence below this counts as lost
+  Score lost_score = kScoreOne * 85 / 100;  // confidence below this counts as lost
   int lost_frames = 8;               // ... for this many frames triggers a global re-search
   int start_node = -1;               // -1: the graph's T-pose node
 };

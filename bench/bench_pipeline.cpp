@@ -1,0 +1,201 @@
+// Per-frame processing from a decoded 640x480 frame to a pose, stage by stage, on a graph of
+// about 1,400 nodes. Image decoding is excluded (frames are rendered into memory first).
+//
+//   ./build/bench/bench_pipeline --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//
+// Graph: $POSEGRAPH_BENCH_GRAPH if set, else built at start-up from the CMU clips in
+// $POSEGRAPH_MOCAP_DIR (or ../shared/mocap/train) at ~1,400 nodes, else from generated motions
+// (fewer nodes; the figure printed says how many).
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "algo/evaluate.h"
+#include "algo/motion_gen.h"
+#include "algo/pipeline.h"
+
+using namespace posegraph;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Fixture {
+  Graph graph;
+  std::vector<Image8> frames;                 // BGR 640x480 test frames
+  std::vector<Silhouette> sils;               // their segmentations
+  std::vector<std::vector<std::uint8_t>> qs;  // their canonical quantised images
+  std::vector<std::vector<float>> fs_;        // and unquantised
+  std::vector<float> node_float;              // N x pixels, for the float reference
+  std::string source;
+};
+
+std::vector<Motion> cmu_clips(const std::string& dir) {
+  std::vector<Motion> out;
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.path().extension() == ".bvh") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    const std::string base = fs::path(f).filename().string();
+    if (base.rfind("08_", 0) == 0) continue;  // the held-out subject (see the eval note)
+    auto m = read_bvh(f);
+    if (m) out.push_back(std::move(m).value());
+  }
+  return out;
+}
+
+Fixture& fixture() {
+  static Fixture* fx = [] {
+    auto* f = new Fixture;
+    const char* mocap_env = std::getenv("POSEGRAPH_MOCAP_DIR");
+    const std::string mocap = mocap_env ? mocap_env : std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
+    BuildOptions bo;
+    std::vector<Motion> clips;
+    if (fs::exists(mocap + "/02_01.bvh")) {
+      clips = cmu_clips(mocap);
+      f->source = "CMU clips";
+    } else {
+      clips = generate_training_set(6, 8);
+      bo.node_threshold = 0.15;
+      bo.edge_threshold = 0.4;
+      f->source = "generated motions";
+    }
+    auto g = build_graph(clips, Camera{}, bo, {}, nullptr, &f->node_float);
+    if (!g) {
+      std::fprintf(stderr, "bench: %s\n", g.error().c_str());
+      std::exit(1);
+    }
+    f->graph = std::move(g).value();
+    std::printf("graph: %d nodes, %d edges from %s\n", f->graph.node_count(), f->graph.edge_count(), f->source.c_str());
+
+    // A test clip (generated, so it is the same everywhere), rendered at 30 fps.
+    const Motion clip = generate_demo_motion({});
+    const Camera cam = f->graph.camera();
+    const BodyModel model(clip.skeleton);
+    SilhouetteRenderer r(model, cam);
+    Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1);
+    std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
+    Segmenter seg(cam.width, cam.height);
+    SilhouetteEncoder enc(f->graph.canonical(), cam.width, cam.height);
+    const std::size_t px = static_cast<std::size_t>(f->graph.canonical().pixels());
+    for (int i = 0; i < clip.frame_count(); i += 4) {
+      pose_points(clip.skeleton, clip.frame(i), bo.scale, pts);
+      r.render(pts, mask, &parts);
+      Image8 bgr;
+      GreenScreenOptions so;
+      so.seed = static_cast<unsigned>(i);
+      compose_green_screen(mask, &parts, so, bgr);
+      Silhouette s;
+      if (!seg.segment(bgr.view_bgr(), s)) continue;
+      std::vector<std::uint8_t> q(px);
+      std::vector<float> fl(px);
+      enc.encode(s.mask, s.box, fl, q);
+      f->frames.push_back(std::move(bgr));
+      f->sils.push_back(std::move(s));
+      f->qs.push_back(std::move(q));
+      f->fs_.push_back(std::move(fl));
+    }
+    return f;
+  }();
+  return *fx;
+}
+
+void BM_Segmentation(benchmark::State& st) {
+  Fixture& f = fixture();
+  Segmenter seg(f.graph.camera().width, f.graph.camera().height);
+  Silhouette s;
+  std::size_t i = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(seg.segment(f.frames[i++ % f.frames.size()].view_bgr(), s));
+  }
+}
+BENCHMARK(BM_Segmentation)->Unit(benchmark::kMicrosecond);
+
+void BM_DistanceImage(benchmark::State& st) {
+  Fixture& f = fixture();
+  SilhouetteEncoder enc(f.graph.canonical(), f.graph.camera().width, f.graph.camera().height);
+  std::vector<float> fl(static_cast<std::size_t>(f.graph.canonical().pixels()));
+  std::vector<std::uint8_t> q(fl.size());
+  std::size_t i = 0;
+  for (auto _ : st) {
+    const Silhouette& s = f.sils[i++ % f.sils.size()];
+    benchmark::DoNotOptimize(enc.encode(s.mask, s.box, fl, q));
+  }
+}
+BENCHMARK(BM_DistanceImage)->Unit(benchmark::kMicrosecond);
+
+// Every node scored, fixed point (what a global re-search costs).
+void BM_MatchFixedAllNodes(benchmark::State& st) {
+  Fixture& f = fixture();
+  Matcher m(f.graph);
+  std::size_t i = 0;
+  Score best = 0;
+  for (auto _ : st) {
+    m.set_input(f.qs[i++ % f.qs.size()]);
+    for (int v = 0; v < f.graph.node_count(); ++v) best = std::max(best, m.score(v));
+    benchmark::DoNotOptimize(best);
+  }
+  st.counters["nodes"] = f.graph.node_count();
+}
+BENCHMARK(BM_MatchFixedAllNodes)->Unit(benchmark::kMicrosecond);
+
+// The same in double precision on unquantised images (the reference).
+void BM_MatchFloatAllNodes(benchmark::State& st) {
+  Fixture& f = fixture();
+  const std::size_t px = static_cast<std::size_t>(f.graph.canonical().pixels());
+  std::size_t i = 0;
+  double best = 0;
+  for (auto _ : st) {
+    const auto& in = f.fs_[i++ % f.fs_.size()];
+    for (int v = 0; v < f.graph.node_count(); ++v)
+      best = std::max(best, ncc_reference(in, {f.node_float.data() + v * px, px}));
+    benchmark::DoNotOptimize(best);
+  }
+}
+BENCHMARK(BM_MatchFloatAllNodes)->Unit(benchmark::kMicrosecond);
+
+// Tracker step (trimmed candidates + cascade + DP path selection) on pre-encoded frames.
+void BM_TrackerStep(benchmark::State& st) {
+  Fixture& f = fixture();
+  TrackerOptions to;
+  to.mode = static_cast<TrackMode>(st.range(0));
+  to.lag = static_cast<int>(st.range(1));
+  Tracker t(f.graph, to);
+  TrackOutput o;
+  std::size_t i = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(t.push(f.qs[i++ % f.qs.size()], o));
+  }
+  const auto& c = t.counters().cascade;
+  st.counters["cand/frame"] = static_cast<double>(c.candidates) / static_cast<double>(t.counters().frames);
+  st.counters["full/frame"] = static_cast<double>(c.full) / static_cast<double>(t.counters().frames);
+}
+BENCHMARK(BM_TrackerStep)
+    ->ArgNames({"mode", "lag"})
+    ->Args({static_cast<int>(TrackMode::Trimmed), 12})
+    ->Args({static_cast<int>(TrackMode::Trimmed), 0})
+    ->Args({static_cast<int>(TrackMode::Full), 12})
+    ->Args({static_cast<int>(TrackMode::Global), 0})
+    ->Unit(benchmark::kMicrosecond);
+
+// The whole per-frame path: decoded BGR frame -> segmentation -> distance image -> trimmed
+// matching -> path selection -> committed pose.
+void BM_FramePipeline(benchmark::State& st) {
+  Fixture& f = fixture();
+  PipelineOptions po;
+  po.tracker.lag = static_cast<int>(st.range(0));
+  FramePipeline p(f.graph, po);
+  TrackOutput o;
+  std::size_t i = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(p.process(f.frames[i++ % f.frames.size()].view_bgr(), o));
+  }
+}
+BENCHMARK(BM_FramePipeline)->ArgName("lag")->Arg(12)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs posegraph's build and test dependencies from Debian 12's packages (run as root).
+set -euo pipefail
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps.sh: run as root (it uses apt-get)" >&2
+  exit 1
+fi
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends \
+  build-essential cmake ninja-build pkg-config git ca-certificates \
+  libopencv-dev libtomlplusplus-dev libcli11-dev \
+  libgtest-dev libgmock-dev googletest libbenchmark-dev \
+  >/dev/null
+echo "install-deps.sh: dependencies installed"

@@ -1,0 +1,114 @@
+// End to end on generated motions (runs anywhere): build a graph, render clips the graph has
+// not seen, track them, and check the accuracy against the truth and the baselines.
+#include <gtest/gtest.h>
+
+#include "algo/evaluate.h"
+#include "algo/motion_gen.h"
+#include "algo/pipeline.h"
+
+using namespace posegraph;
+
+namespace {
+
+const Graph& generated_graph() {
+  static const Graph g = [] {
+    const std::vector<Motion> train = generate_training_set(3, 5);
+    BuildOptions bo;
+    bo.node_threshold = 0.25;
+    bo.edge_threshold = 0.6;
+    auto r = build_graph(train, Camera{}, bo);
+    EXPECT_TRUE(r.ok()) << r.error();
+    return std::move(r).value();
+  }();
+  return g;
+}
+
+}  // namespace
+
+TEST(TrackerGenerated, GraphHasTPoseAtNodeZeroAndIsConnectedEnough) {
+  const Graph& g = generated_graph();
+  EXPECT_GT(g.node_count(), 50);
+  EXPECT_EQ(g.meta().tpose_node, 0u);
+  for (float c : g.channels(0).subspan(3)) EXPECT_NEAR(c, 0.0f, 1e-3);  // rotations of the T-pose
+  EXPECT_GT(2.0 * g.edge_count() / g.node_count(), 3.0);
+}
+
+TEST(TrackerGenerated, OneOutputPerFrameInOrderForEveryLag) {
+  const Graph& g = generated_graph();
+  const int frames = 40;
+  std::vector<std::uint8_t> q(static_cast<std::size_t>(g.canonical().pixels()));
+  for (int lag : {0, 1, 5, 12}) {
+    TrackerOptions to;
+    to.lag = lag;
+    Tracker t(g, to);
+    std::vector<std::int64_t> seen;
+    TrackOutput o;
+    for (int i = 0; i < frames; ++i) {
+      std::copy_n(g.image(i % g.node_count()), q.size(), q.begin());
+      const bool person = i % 9 != 4;  // some frames without anyone
+      if (t.push(person ? std::span<const std::uint8_t>(q) : std::span<const std::uint8_t>(), o)) {
+        seen.push_back(o.frame);
+        if (!person && o.frame == i) {
+          EXPECT_EQ(o.status, TrackStatus::NoPerson);
+        }
+      }
+      // Latency is exactly the lag.
+      EXPECT_EQ(static_cast<int>(seen.size()), std::max(0, i + 1 - lag));
+    }
+    while (t.flush(o)) seen.push_back(o.frame);
+    ASSERT_EQ(static_cast<int>(seen.size()), frames) << "lag " << lag;
+    for (int i = 0; i < frames; ++i) EXPECT_EQ(seen[i], i);
+  }
+}
+
+TEST(TrackerGenerated, FeedingNodeImagesFollowsTheGraph) {
+  // Frames that are exactly the silhouettes of a walk along graph edges are tracked exactly.
+  const Graph& g = generated_graph();
+  std::vector<std::uint32_t> walk{0};
+  for (int i = 0; i < 60; ++i) {
+    const auto nb = g.neighbours(static_cast<int>(walk.back()));
+    walk.push_back(nb.empty() ? walk.back() : nb[static_cast<std::size_t>(i * 7) % nb.size()]);
+  }
+  TrackerOptions to;
+  to.lag = 6;
+  Tracker t(g, to);
+  std::vector<std::uint32_t> got;
+  TrackOutput o;
+  for (std::uint32_t v : walk)
+    if (t.push({g.image(static_cast<int>(v)), static_cast<std::size_t>(g.canonical().pixels())}, o)) got.push_back(o.node);
+  while (t.flush(o)) got.push_back(o.node);
+  ASSERT_EQ(got.size(), walk.size());
+  int same = 0;
+  for (std::size_t i = 0; i < walk.size(); ++i) same += got[i] == walk[i];
+  EXPECT_GE(same, static_cast<int>(walk.size()) - 2);
+}
+
+TEST(TrackerGenerated, AccuracyOnUnseenPerformances) {
+  const Graph& g = generated_graph();
+  EvalOptions eo;
+  double path = 0, global = 0, oracle = 0, single = 0;
+  int frames = 0, differs = 0;
+  for (MotionKind k : all_motion_kinds()) {
+    if (k == MotionKind::TPose) continue;
+    GenOptions go;
+    go.seed = 77;  // not among the training seeds
+    go.seconds = 4;
+    auto r = evaluate_clip(g, generate_motion(k, go), motion_kind_name(k), eo);
+    ASSERT_TRUE(r.ok()) << r.error();
+    std::printf("  %-14s path %6.1f  greedy %6.1f  global %6.1f  oracle %6.1f  single %6.1f mm  trimmed!=full %d/%d\n",
+                r->name.c_str(), r->path_mm, r->greedy_mm, r->global_mm, r->oracle_mm, r->single_mm,
+                r->trimmed_differs, r->frames);
+    EXPECT_EQ(r->no_person, 0);
+    path += r->path_mm * r->frames, global += r->global_mm * r->frames;
+    oracle += r->oracle_mm * r->frames, single += r->single_mm * r->frames;
+    frames += r->frames, differs += r->trimmed_differs;
+  }
+  path /= frames, global /= frames, oracle /= frames, single /= frames;
+  std::printf("  overall        path %6.1f  global %6.1f  oracle %6.1f  single %6.1f mm  trimmed!=full %.1f%%\n", path,
+              global, oracle, single, 100.0 * differs / frames);
+  // A matcher that ignored the image (a fixed or random node) cannot beat the best single
+  // node; the tracker must do far better, and stay close to the graph's floor.
+  EXPECT_LT(path, 0.5 * single);
+  EXPECT_LT(path, 2.0 * oracle);
+  EXPECT_LE(path, global * 1.05);
+}
