@@ -38,7 +38,7 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
 void Tracker::reset(int node) noexcept {
   committed_ = (node >= 0 && node < n_) ? node : static_cast<int>(g_.meta().tpose_node);
   head_ = filled_ = 0;
-  low_run_ = research_left_ = 0;
+  low_run_ = research_left_ = no_person_run_ = 0;
   free_start_ = false;
   seeds_[0] = static_cast<std::uint32_t>(committed_);
   ends_[0] = {0, static_cast<std::uint32_t>(committed_)};
@@ -83,6 +83,13 @@ bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept {
   s.frame = next_frame_++;
   s.person = !q.empty();
   s.searching = research_left_ > 0;
+  if (s.person && no_person_run_ >= opt_.lost_frames && opt_.mode != TrackMode::Global) {
+    // Someone (re)entered after a gap: they need not be where the last pose left off.
+    ++counters_.researches;
+    request_research();
+    s.searching = true;
+  }
+  no_person_run_ = s.person ? 0 : no_person_run_ + 1;
   if (s.person) {
     matcher_.set_input(q);
     candidates_for_new_frame(research_left_ > 0);

@@ -92,7 +92,7 @@ class Tracker {
   int head_ = 0, filled_ = 0;
   std::int64_t next_frame_ = 0;
   int committed_ = 0;
-  int low_run_ = 0, research_left_ = 0;
+  int low_run_ = 0, research_left_ = 0, no_person_run_ = 0;
   bool free_start_ = false;
   std::vector<std::uint32_t> cand_, seeds_, frontier_, next_frontier_;
   std::vector<std::uint32_t> mark_;

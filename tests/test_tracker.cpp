@@ -112,3 +112,32 @@ TEST(TrackerGenerated, AccuracyOnUnseenPerformances) {
   EXPECT_LT(path, 2.0 * oracle);
   EXPECT_LE(path, global * 1.05);
 }
+
+TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {
+  const Graph& g = generated_graph();
+  const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
+  // The node whose image is least like the T-pose's: far away in the graph and in looks.
+  Matcher m(g);
+  m.set_input({g.image(0), px});
+  int far = 0;
+  for (int v = 1; v < g.node_count(); ++v)
+    if (m.score(v) < m.score(far)) far = v;
+  TrackerOptions to;
+  to.lag = 3;
+  Tracker t(g, to);
+  std::vector<TrackOutput> outs;
+  TrackOutput o;
+  auto push = [&](std::span<const std::uint8_t> q) {
+    if (t.push(q, o)) outs.push_back(o);
+  };
+  for (int i = 0; i < 10; ++i) push({g.image(0), px});
+  for (int i = 0; i < to.lost_frames + 2; ++i) push({});
+  for (int i = 0; i < 15; ++i) push({g.image(far), px});
+  while (t.flush(o)) outs.push_back(o);
+  ASSERT_EQ(outs.size(), static_cast<std::size_t>(10 + to.lost_frames + 2 + 15));
+  EXPECT_EQ(outs[9].node, 0u);
+  EXPECT_EQ(outs[12].status, TrackStatus::NoPerson);
+  EXPECT_EQ(outs.back().node, static_cast<std::uint32_t>(far));
+  EXPECT_EQ(outs.back().status, TrackStatus::Tracking);
+  EXPECT_GE(t.counters().researches, 1u);
+}
