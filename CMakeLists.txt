@@ -32,6 +32,14 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(algo)
 add_subdirectory(cli)
+# The hardware layer; libcamera and libgpiod are optional (stub backends without them, which
+# report "not built with libcamera/libgpiod").
+pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
+pkg_check_modules(LIBGPIOD IMPORTED_TARGET libgpiod)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+add_subdirectory(hal)
+add_subdirectory(daemon)
+add_subdirectory(systemd)
 
 if(POSEGRAPH_BUILD_TESTS)
   enable_testing()

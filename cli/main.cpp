@@ -28,6 +28,9 @@ using namespace posegraph;
 namespace {
 
 constexpr int kExitUsage = 2;
+// The generated training set of the demo and of `build --generated`.
+constexpr unsigned kGeneratedSeeds = 4;
+constexpr double kGeneratedSeconds = 5;
 constexpr int kExitFail = 1;
 
 int fail(const std::string& msg) {
@@ -106,6 +109,7 @@ Result<Camera> camera_or_default(const std::string& path) {
 
 struct BuildArgs {
   std::vector<std::string> bvh, exclude;
+  bool generated = false;
   std::string camera, out;
   BuildOptions opt;
   std::string canonical = "32x48";
@@ -127,17 +131,25 @@ int print_build(const BuildReport& r, const std::string& out) {
 
 int run_build(BuildArgs& a) {
   if (!parse_size(a.canonical, a.opt.canonical)) return fail("--canonical must be WxH, multiples of 4, e.g. 32x48");
-  std::string err;
-  const auto files = collect_bvh(a.bvh, a.exclude, err);
-  if (!err.empty()) return fail(err);
-  if (files.empty()) return fail("no BVH files to build from");
   auto cam = camera_or_default(a.camera);
   if (!cam) return fail(cam.error());
-  auto clips = read_clips(files);
-  if (!clips) return fail(clips.error());
+  std::vector<Motion> clips;
+  if (a.generated) {
+    if (!a.bvh.empty()) return fail("--generated and --bvh exclude each other");
+    clips = generate_training_set(kGeneratedSeeds, kGeneratedSeconds);
+  } else {
+    if (a.bvh.empty()) return fail("--bvh is required (or --generated)");
+    std::string err;
+    const auto files = collect_bvh(a.bvh, a.exclude, err);
+    if (!err.empty()) return fail(err);
+    if (files.empty()) return fail("no BVH files to build from");
+    auto read = read_clips(files);
+    if (!read) return fail(read.error());
+    clips = std::move(read).value();
+  }
   ProgressLine progress;
   BuildReport rep;
-  auto g = build_graph(*clips, *cam, a.opt, std::ref(progress), &rep);
+  auto g = build_graph(clips, *cam, a.opt, std::ref(progress), &rep);
   if (!g) return fail(g.error());
   if (Status s = g->save(a.out); !s) return fail(s.error());
   return print_build(rep, a.out);
@@ -498,7 +510,7 @@ int run_demo(const std::string& out_dir) {
   fs::create_directories(out_dir, ec);
   if (ec) return fail(out_dir + ": cannot create folder: " + ec.message());
   std::printf("posegraph demo: generated motions -> graph -> rendered clip -> tracking -> accuracy\n");
-  const std::vector<Motion> train = generate_training_set(4, 5);
+  const std::vector<Motion> train = generate_training_set(kGeneratedSeeds, kGeneratedSeconds);
   const Camera cam;
   BuildOptions bo;
   bo.node_threshold = 0.25;
@@ -554,7 +566,10 @@ int main(int argc, char** argv) {
 
   BuildArgs ba;
   auto* build = app.add_subcommand("build", "Build a posture graph from BVH motion capture");
-  build->add_option("--bvh", ba.bvh, "BVH files or folders of .bvh files")->required();
+  build->add_option("--bvh", ba.bvh, "BVH files or folders of .bvh files");
+  build->add_flag("--generated", ba.generated,
+                  "Build from the project's generated motions instead (no data needed; use with "
+                  "--node-threshold 0.25 --edge-threshold 0.6)");
   build->add_option("--exclude", ba.exclude, "File-name patterns to leave out, e.g. '08_*'");
   build->add_option("--camera", ba.camera, "Camera file (TOML); default: 640x480, 45 deg, at [0,1,4]");
   build->add_option("--out", ba.out, "Graph file to write")->required();

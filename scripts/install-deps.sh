@@ -10,6 +10,8 @@ apt-get update -qq
 apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build pkg-config git ca-certificates \
   libopencv-dev libtomlplusplus-dev libcli11-dev \
+  libmodbus-dev libgpiod-dev libcamera-dev libsystemd-dev systemd \
+  mbpoll python3-pymodbus \
   libgtest-dev libgmock-dev googletest libbenchmark-dev \
   >/dev/null
 echo "install-deps.sh: dependencies installed"

@@ -1,0 +1,68 @@
+#pragma once
+// posegraphd's configuration (TOML). Every key is documented in config/posegraphd.toml.
+// Unknown keys, wrong types and out-of-range values are refused with "FILE:LINE: key: message";
+// the daemon then exits with 78 (EX_CONFIG) so systemd does not restart it in a loop.
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "algo/result.h"
+
+namespace posegraph::daemon {
+
+inline constexpr int kExitConfig = 78;  // EX_CONFIG
+
+struct DaemonConfig {
+  std::string source;  // the file it was read from (for messages)
+
+  // [graph]
+  std::string graph_path;
+
+  // [camera]
+  std::string camera_backend = "libcamera";  // libcamera | file
+  std::string camera_id;                     // libcamera: camera id, "" = first
+  std::string file_path;                     // file: video or frame folder
+  bool file_loop = true;
+  bool file_realtime = true;  // false: as fast as processing allows, lossless (tests, replay)
+  int width = 640, height = 480;
+  double fps = 30.0;
+  int timeout_ms = 1000;       // no frame for this long -> FAULT (camera timeout)
+  int retry_initial_ms = 500;  // restart back-off after a camera fault, doubling ...
+  int retry_max_ms = 10000;    // ... up to this
+
+  // [tracking]
+  int lag = 6;
+  double lost_threshold = 0.85;
+  int lost_frames = 8;
+  int queue_depth = 4;
+
+  // [modbus]
+  bool modbus_enabled = true;
+  std::string modbus_bind = "0.0.0.0";
+  int modbus_port = 502;
+  int unit_id = 1;
+  std::vector<std::string> allow;
+  int max_clients = 16;
+  int idle_timeout_ms = 60000;
+  bool allow_writes = false;
+  std::vector<std::string> joints;  // empty = the major joints
+  bool floats = false;
+  bool float_low_word_first = false;
+
+  // [gpio]
+  std::string gpio_backend = "none";  // gpiod | none
+  std::string gpio_chip = "gpiochip0";
+  std::array<int, 4> line_offsets{-1, -1, -1, -1};  // ready, tracking, fault, heartbeat
+  std::array<bool, 4> line_active_low{};
+  int reacquire_offset = -1;
+  bool reacquire_active_low = false;
+
+  // [log]
+  std::string log_level = "info";
+};
+
+Result<DaemonConfig> load_config(const std::string& path);
+Result<DaemonConfig> parse_config(std::string_view text, const std::string& name);
+
+}  // namespace posegraph::daemon

@@ -1,0 +1,82 @@
+#pragma once
+// Modbus/TCP server for the PLC: one thread, one poll() loop, non-blocking sockets, so a slow,
+// silent or broken client can never hold up another one or the daemon. The register map is
+// daemon/registers.h (docs/registers.md for PLC programmers).
+//
+// Every reply is built from ONE SnapshotStore::read() copy, so a reply is never torn. Framing
+// (MBAP header) and request checks are done here; libmodbus builds the replies.
+//
+// Function codes: 03 read holding registers (pose block at 0.., control block at 1000..1003),
+// 04 read input registers (pose block), 06/16 write single/multiple registers (control block
+// only, and only with allow_writes). Exceptions: 01 ILLEGAL FUNCTION for any other function and
+// for 06/16 while writes are not allowed; 02 ILLEGAL DATA ADDRESS for addresses outside the
+// blocks; 03 ILLEGAL DATA VALUE for a bad quantity, a malformed PDU or a control value other
+// than 0/1; 0B GATEWAY TARGET FAILED TO RESPOND for a unit id that is not ours.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "algo/result.h"
+#include "daemon/registers.h"
+#include "daemon/snapshot.h"
+
+namespace posegraph::daemon {
+
+struct ModbusServerConfig {
+  std::string bind = "127.0.0.1";  // numeric IPv4/IPv6 address; "0.0.0.0" all IPv4, "::" all
+                                   // IPv4 and IPv6
+  int port = 1502;                 // 0 = any free port (see ModbusServer::port())
+  // Requests for this unit id are answered, and also for 0 and 255 (0xFF), which many TCP
+  // gateways and clients send; other ids get exception 0B.
+  int unit_id = 1;
+  // Client addresses allowed to connect: IPv4/IPv6 addresses or networks in CIDR notation
+  // ("192.168.1.0/24", "fd00::/8"). Empty = everyone. IPv4 clients reaching a "::" socket
+  // (::ffff:a.b.c.d) match IPv4 entries.
+  std::vector<std::string> allow;
+  int max_clients = 16;         // further connections are accepted and closed at once
+  int idle_timeout_ms = 30000;  // a client without a complete request for this long is closed
+  int frame_timeout_ms = 1000;  // a started request must be complete within this, else closed
+  bool allow_writes = false;    // FC06/FC16 to the control block
+  RegisterLayout layout;
+};
+
+class ModbusServer {
+ public:
+  struct Counters {
+    std::uint64_t requests = 0;       // complete requests received (answered or not)
+    std::uint64_t exceptions = 0;     // exception replies sent
+    std::uint64_t refused = 0;        // connections refused: allow list or max_clients
+    std::uint64_t timeouts = 0;       // clients closed for idleness
+    std::uint64_t garbage = 0;        // clients closed for not speaking Modbus/TCP
+    std::uint64_t accepted = 0;       // connections accepted into a client slot
+    std::uint64_t send_failures = 0;  // replies that could not be sent at once: client closed
+    int clients = 0;                  // connected now
+  };
+
+  // `store` and `control` must outlive the server.
+  ModbusServer(ModbusServerConfig config, const SnapshotStore& store, ControlRequests& control);
+  ~ModbusServer();
+  ModbusServer(const ModbusServer&) = delete;
+  ModbusServer& operator=(const ModbusServer&) = delete;
+
+  // Checks the configuration, binds and listens. The error names the address, port and errno
+  // text ("modbus: cannot bind 0.0.0.0:502: Permission denied").
+  Status start();
+  int port() const;  // the bound port once started (useful with port 0), else 0
+
+  // One poll() iteration: accept, read, answer, close idle/broken clients. Returns within
+  // timeout_ms (it never waits on a client). Call from one thread only (run() does).
+  void poll_once(int timeout_ms);
+  // poll_once(100) until `stop` is true. Give it its own thread.
+  void run(const std::atomic<bool>& stop);
+
+  Counters counters() const;  // any thread
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace posegraph::daemon

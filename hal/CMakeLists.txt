@@ -1,0 +1,31 @@
+# posegraph_hal: the hardware roles (hal/*.h) and their backends, each a sibling folder.
+# libcamera and libgpiod are optional: without them make_libcamera_camera()/make_gpiod_gpio()
+# build as stubs that report "built without ..." (libcamera_supported()/gpiod_supported()).
+add_library(posegraph_hal STATIC
+  hal.cpp
+  system/system_clock.cpp
+  file/file_camera.cpp
+  mock/mock_camera.cpp
+  mock/mock_gpio.cpp
+)
+target_include_directories(posegraph_hal PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posegraph_hal
+  PUBLIC posegraph_algo Threads::Threads
+  PRIVATE posegraph_flags opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+set_target_properties(posegraph_hal PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(TARGET PkgConfig::LIBCAMERA)
+  target_sources(posegraph_hal PRIVATE libcamera/libcamera_camera.cpp)
+  target_link_libraries(posegraph_hal PRIVATE PkgConfig::LIBCAMERA)
+else()
+  message(STATUS "posegraph_hal: libcamera not found, the libcamera backend is a stub")
+  target_sources(posegraph_hal PRIVATE libcamera/libcamera_camera_stub.cpp)
+endif()
+
+if(TARGET PkgConfig::LIBGPIOD)
+  target_sources(posegraph_hal PRIVATE gpiod/gpiod_gpio.cpp)
+  target_link_libraries(posegraph_hal PRIVATE PkgConfig::LIBGPIOD)
+else()
+  message(STATUS "posegraph_hal: libgpiod not found, the gpiod backend is a stub")
+  target_sources(posegraph_hal PRIVATE gpiod/gpiod_gpio_stub.cpp)
+endif()

@@ -1,0 +1,52 @@
+#pragma once
+// Camera role: start/stop and frames with a monotonic timestamp and pixel format. Errors are
+// values (never exceptions); a backend that loses its device reports it and can be started
+// again. No backend type appears in this header.
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "algo/image.h"
+
+namespace posegraph::hal {
+
+struct CameraConfig {
+  std::string id;         // backend-specific: libcamera camera id ("" = first), file path, ...
+  int width = 640;
+  int height = 480;
+  double fps = 30.0;
+  PixelFormat format = PixelFormat::YUV420;  // preferred; the frame says what it really is
+};
+
+enum class CameraStatus : std::uint8_t {
+  Ok,
+  Timeout,       // no frame within the wait; the camera may still recover
+  NoCamera,      // no device (or the id is not there)
+  Disconnected,  // the device went away while streaming: stop() and start() again
+  BadFrame,      // a frame arrived but is unusable (wrong size, corrupt); it was dropped
+  EndOfStream,   // file replay without loop reached its end
+  Error,         // anything else; message() says what
+};
+const char* camera_status_name(CameraStatus s);
+
+struct Frame {
+  FrameView view;               // valid until release()
+  std::uint64_t timestamp_ns = 0;  // monotonic capture time
+  std::uint64_t sequence = 0;      // backend's frame counter
+  int slot = -1;                   // backend's buffer handle, for release()
+};
+
+class Camera {
+ public:
+  virtual ~Camera() = default;
+  virtual CameraStatus start(const CameraConfig& cfg) = 0;
+  virtual void stop() = 0;
+  // Blocks up to `timeout` for the next frame. On Ok the caller owns `frame` until release().
+  virtual CameraStatus next_frame(Frame& frame, std::chrono::milliseconds timeout) = 0;
+  virtual void release(Frame& frame) = 0;
+  // A readable description of the last error (device, reason), for logs and STATUS=.
+  virtual std::string message() const = 0;
+  virtual const char* backend_name() const = 0;
+};
+
+}  // namespace posegraph::hal

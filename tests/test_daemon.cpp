@@ -1,0 +1,287 @@
+// The daemon assembled from mock parts (MockCamera, MockGpio, MockClock) with its real
+// Modbus server and a real libmodbus client over loopback.
+#include <gtest/gtest.h>
+#include <modbus/modbus.h>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <thread>
+
+#include "algo/motion_gen.h"
+#include "algo/pipeline.h"
+#include "daemon/daemon.h"
+#include "daemon/registers.h"
+#include "hal/mock/mock_camera.h"
+#include "hal/mock/mock_clock.h"
+#include "hal/mock/mock_gpio.h"
+
+using namespace posegraph;
+using namespace posegraph::daemon;
+using hal::StatusLine;
+
+namespace {
+
+struct World {
+  Graph graph;
+  std::vector<Image8> frames;  // green-screen frames of an unseen performance
+};
+
+const World& world() {
+  static const World w = [] {
+    World r;
+    BuildOptions bo;
+    bo.node_threshold = 0.3;
+    bo.edge_threshold = 0.7;
+    auto g = build_graph(generate_training_set(2, 4), Camera{}, bo);
+    EXPECT_TRUE(g.ok()) << g.error();
+    r.graph = std::move(g).value();
+    GenOptions go;
+    go.seed = 42;
+    const Motion clip = generate_demo_motion(go);
+    const Camera cam = r.graph.camera();
+    const BodyModel model(clip.skeleton);
+    SilhouetteRenderer ren(model, cam);
+    Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1);
+    std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
+    for (int i = 0; i < clip.frame_count() && r.frames.size() < 60; i += 4) {
+      pose_points(clip.skeleton, clip.frame(i), bo.scale, pts);
+      ren.render(pts, mask, &parts);
+      Image8 bgr;
+      GreenScreenOptions so;
+      so.seed = static_cast<unsigned>(i);
+      compose_green_screen(mask, &parts, so, bgr);
+      r.frames.push_back(std::move(bgr));
+    }
+    return r;
+  }();
+  return w;
+}
+
+Image8 empty_green() {
+  Image8 mask(640, 480, 1, 0), bgr;
+  compose_green_screen(mask, nullptr, {}, bgr);
+  return bgr;
+}
+
+// Polls `pred` (real time, bounded) — the daemon's threads run on their own.
+bool eventually(const std::function<bool()>& pred, int ms = 5000) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pred();
+}
+
+DaemonConfig base_config(int lag) {
+  DaemonConfig c;
+  c.source = "test.toml";
+  c.graph_path = "(in memory)";
+  c.lag = lag;
+  c.timeout_ms = 1000;
+  c.retry_initial_ms = 20;
+  c.retry_max_ms = 40;
+  c.modbus_bind = "127.0.0.1";
+  c.modbus_port = 0;  // any free port
+  c.queue_depth = 8;
+  return c;
+}
+
+class Client {
+ public:
+  explicit Client(int port) : ctx_(modbus_new_tcp("127.0.0.1", port)) {
+    modbus_set_response_timeout(ctx_, 2, 0);
+    ok_ = ctx_ && modbus_connect(ctx_) == 0;
+  }
+  ~Client() {
+    if (ctx_) modbus_close(ctx_), modbus_free(ctx_);
+  }
+  bool ok() const { return ok_; }
+  bool read(int addr, int n, std::uint16_t* out, bool input = true) {
+    const int r = input ? modbus_read_input_registers(ctx_, addr, n, out) : modbus_read_registers(ctx_, addr, n, out);
+    return r == n;
+  }
+  std::uint32_t sequence() {
+    std::uint16_t r[2] = {0, 0};
+    return read(reg::kSequence, 2, r) ? (std::uint32_t{r[0]} << 16) | r[1] : 0xFFFFFFFFu;
+  }
+
+ private:
+  modbus_t* ctx_;
+  bool ok_ = false;
+};
+
+}  // namespace
+
+// Test 1: the angles read over Modbus for each frame equal the offline tracker's output for
+// the same frames and lag.
+TEST(Daemon, ModbusAnglesEqualOfflineTracking) {
+  const World& w = world();
+  const int lag = 3;
+  // Offline: the same pipeline the CLI's `track` runs.
+  PipelineOptions po;
+  po.tracker.lag = lag;
+  FramePipeline offline(w.graph, po);
+  std::vector<TrackOutput> expect;
+  TrackOutput o;
+  for (const Image8& f : w.frames)
+    if (offline.process(f.view_bgr(), o)) expect.push_back(o);
+  ASSERT_EQ(expect.size(), w.frames.size() - lag);
+
+  hal::MockClock clock;
+  hal::MockCamera cam(clock);
+  cam.set_loop(false);
+  RecordingNotifier notes;
+  DaemonConfig cfg = base_config(lag);
+  Daemon d(cfg, DaemonParts{w.graph, cam, nullptr, clock, notes});
+  ASSERT_TRUE(d.start().ok());
+  const auto jm = resolve_joints(w.graph.skeleton(), {});
+  ASSERT_TRUE(jm.ok());
+  const int nj = static_cast<int>(jm->joints.size());
+  Client c(d.modbus_port());
+  ASSERT_TRUE(c.ok());
+  std::vector<std::uint16_t> regs(static_cast<std::size_t>(reg::kAngles + 3 * nj + 2));
+  for (std::size_t i = 0; i < w.frames.size(); ++i) {
+    cam.queue_frame(w.frames[i]);
+    ASSERT_TRUE(eventually([&] { return c.sequence() == i + 1; })) << "frame " << i;
+    ASSERT_TRUE(c.read(0, static_cast<int>(regs.size()), regs.data()));
+    // The block is one snapshot: the sequence at its start and end agree.
+    EXPECT_EQ(regs[reg::kSequence + 1], regs[regs.size() - 1]);
+    if (i < static_cast<std::size_t>(lag)) continue;
+    const TrackOutput& e = expect[i - lag];
+    EXPECT_EQ((std::uint32_t{regs[reg::kNode]} << 16) | regs[reg::kNode + 1], e.node) << "frame " << i;
+    const auto ch = w.graph.channels(static_cast<int>(e.node));
+    for (int k = 0; k < 3 * nj; ++k) {
+      const int ci = jm->channels[static_cast<std::size_t>(k)];
+      const float want = ci >= 0 ? ch[static_cast<std::size_t>(ci)] : 0.0f;
+      EXPECT_EQ(static_cast<std::int16_t>(regs[static_cast<std::size_t>(reg::kAngles + k)]), angle_to_centideg(want))
+          << "frame " << i << " angle " << k;
+    }
+  }
+  // FC03 mirrors FC04.
+  std::vector<std::uint16_t> hold(regs.size());
+  ASSERT_TRUE(c.read(0, static_cast<int>(hold.size()), hold.data(), false));
+  EXPECT_EQ(hold, regs);
+  d.stop();
+  const auto m = notes.messages();
+  ASSERT_FALSE(m.empty());
+  EXPECT_EQ(m.front().rfind("READY=1", 0), 0u);
+}
+
+// Test 3 (and 6): a camera stall raises FAULT (status word and GPIO) exactly when the mock
+// clock passes the timeout; when frames return, tracking resumes on its own. The GPIO sequence
+// at start-up, during tracking, when the person leaves and comes back, and at shutdown.
+TEST(Daemon, StallFaultRecoveryAndGpioSequence) {
+  const World& w = world();
+  hal::MockClock clock;
+  hal::MockCamera cam(clock);
+  hal::MockGpio gpio(clock);
+  RecordingNotifier notes;
+  DaemonConfig cfg = base_config(2);
+  cfg.lost_frames = 4;
+  for (const Image8& f : w.frames) cam.queue_frame(f);  // looping
+  Daemon d(cfg, DaemonParts{w.graph, cam, &gpio, clock, notes});
+  ASSERT_TRUE(d.start().ok());
+  auto status = [&] { return d.snapshots().read().status; };
+
+  // Start-up: lines inactive, then READY and TRACKING once frames are tracked.
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusTracking) && gpio.level(StatusLine::Ready); }))
+      << "status " << status() << " conf " << d.snapshots().read().confidence << " ready " << gpio.level(StatusLine::Ready);
+  EXPECT_TRUE(gpio.level(StatusLine::Tracking));
+  EXPECT_FALSE(gpio.level(StatusLine::Fault));
+  // HEARTBEAT toggles every 500 ms of (mock) time while frames are processed.
+  const bool hb0 = gpio.level(StatusLine::Heartbeat);
+  clock.advance(std::chrono::milliseconds(510));
+  ASSERT_TRUE(eventually([&] { return gpio.level(StatusLine::Heartbeat) != hb0; }));
+  clock.advance(std::chrono::milliseconds(510));
+  ASSERT_TRUE(eventually([&] { return gpio.level(StatusLine::Heartbeat) == hb0; }));
+
+  // Stall: no FAULT before the timeout, FAULT just after it.
+  cam.stall(std::chrono::milliseconds(5000));
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // let the queue drain
+  clock.advance(std::chrono::milliseconds(cfg.timeout_ms - 50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_FALSE(status() & kStatusFault) << "FAULT before the timeout";
+  clock.advance(std::chrono::milliseconds(100));
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusFault) && gpio.level(StatusLine::Fault); }));
+  const PoseSnapshot s = d.snapshots().read();
+  EXPECT_EQ(s.error, ErrorCode::CameraTimeout);
+  EXPECT_FALSE(s.status & kStatusReady);
+  EXPECT_FALSE(gpio.level(StatusLine::Ready));
+
+  // Frames return: fault clears and tracking resumes by itself.
+  clock.advance(std::chrono::milliseconds(5000));
+  ASSERT_TRUE(eventually([&] { return !(status() & kStatusFault) && (status() & kStatusTracking); }));
+  EXPECT_FALSE(gpio.level(StatusLine::Fault));
+  EXPECT_TRUE(gpio.level(StatusLine::Ready));
+  EXPECT_EQ(d.snapshots().read().error, ErrorCode::None);
+
+  // The person leaves: TRACKING drops (no person), READY stays.
+  cam.clear_frames();
+  const Image8 green = empty_green();
+  cam.queue_frame(green);
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusNoPerson) && !gpio.level(StatusLine::Tracking); }));
+  EXPECT_TRUE(gpio.level(StatusLine::Ready));
+  // ... and comes back: re-search, then tracking again.
+  cam.clear_frames();
+  for (const Image8& f : w.frames) cam.queue_frame(f);
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusTracking) && gpio.level(StatusLine::Tracking); }));
+
+  // Shutdown: the safe state.
+  d.stop();
+  EXPECT_FALSE(gpio.level(StatusLine::Ready));
+  EXPECT_FALSE(gpio.level(StatusLine::Tracking));
+  EXPECT_FALSE(gpio.level(StatusLine::Heartbeat));
+  EXPECT_TRUE(gpio.level(StatusLine::Fault));
+
+  // The recorded sequence begins with READY rising before TRACKING, and FAULT rose at the
+  // stall only after the timeout had passed on the clock.
+  const auto tr = gpio.transitions();
+  int ready_up = -1, tracking_up = -1;
+  for (std::size_t i = 0; i < tr.size(); ++i) {
+    if (ready_up < 0 && tr[i].line == StatusLine::Ready && tr[i].value) ready_up = static_cast<int>(i);
+    if (tracking_up < 0 && tr[i].line == StatusLine::Tracking && tr[i].value) tracking_up = static_cast<int>(i);
+  }
+  ASSERT_GE(ready_up, 0);
+  ASSERT_GE(tracking_up, 0);
+  EXPECT_LE(ready_up, tracking_up);
+}
+
+// A disconnected camera is restarted with back-off; NoCamera at start is a fault, not an exit.
+TEST(Daemon, CameraDisconnectAndMissingCameraAreRetried) {
+  const World& w = world();
+  hal::MockClock clock;
+  hal::MockCamera cam(clock);
+  RecordingNotifier notes;
+  DaemonConfig cfg = base_config(0);
+  // Long enough that the fault is published (the vision loop wakes at least every 100 ms).
+  cfg.retry_initial_ms = 300;
+  cfg.retry_max_ms = 600;
+  for (const Image8& f : w.frames) cam.queue_frame(f);
+  cam.fail_starts(3);
+  Daemon d(cfg, DaemonParts{w.graph, cam, nullptr, clock, notes});
+  ASSERT_TRUE(d.start().ok());
+  ASSERT_TRUE(eventually([&] { return d.snapshots().read().error == ErrorCode::NoCamera; }));
+  EXPECT_TRUE(d.snapshots().read().status & kStatusFault);
+  ASSERT_TRUE(eventually([&] { return d.snapshots().read().status & kStatusReady; }));
+  EXPECT_EQ(cam.starts(), 1);
+  cam.disconnect();
+  ASSERT_TRUE(eventually([&] { return cam.starts() == 2 && (d.snapshots().read().status & kStatusReady); }));
+  d.stop();
+}
+
+// Garbage and wrong-size frames never crash the vision loop.
+TEST(Daemon, GarbageAndWrongSizeFrames) {
+  const World& w = world();
+  hal::MockClock clock;
+  hal::MockCamera cam(clock);
+  RecordingNotifier notes;
+  Daemon d(base_config(1), DaemonParts{w.graph, cam, nullptr, clock, notes});
+  cam.queue_frame(w.frames[0]);
+  ASSERT_TRUE(d.start().ok());
+  for (int i = 0; i < 20; ++i) cam.garbage(), cam.wrong_size();
+  ASSERT_TRUE(eventually([&] { return cam.bad_frames() >= 20 && d.frames_processed() > 40; }));
+  EXPECT_TRUE(d.snapshots().read().status & kStatusOnline);
+  d.stop();
+}

@@ -1,0 +1,86 @@
+// posegraphd's configuration: every error names the file, the line and the key.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "daemon/config.h"
+
+using namespace posegraph::daemon;
+
+namespace {
+std::string err_of(const std::string& text) {
+  auto r = parse_config(text, "box.toml");
+  EXPECT_FALSE(r.ok()) << text;
+  return r.ok() ? "" : r.error();
+}
+constexpr const char* kMin = "[graph]\npath = \"g.pgraph\"\n";
+}  // namespace
+
+TEST(DaemonConfig, DefaultsAndAMinimalFile) {
+  auto r = parse_config(kMin, "box.toml");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->graph_path, "g.pgraph");
+  EXPECT_EQ(r->camera_backend, "libcamera");
+  EXPECT_EQ(r->modbus_port, 502);
+  EXPECT_EQ(r->lag, 6);
+  EXPECT_TRUE(r->allow.empty());
+}
+
+TEST(DaemonConfig, ShippedConfigsParse) {
+  for (const char* f : {"/config/demo.toml"}) {
+    auto r = load_config(std::string(POSEGRAPH_SOURCE_DIR) + f);
+    ASSERT_TRUE(r.ok()) << r.error();
+    EXPECT_EQ(r->modbus_port, 1502);
+    EXPECT_EQ(r->modbus_bind, "127.0.0.1");
+    EXPECT_EQ(r->camera_backend, "file");
+  }
+  // The box config is a template (graph path filled in at install); with it filled it parses.
+  std::ifstream in(std::string(POSEGRAPH_SOURCE_DIR) + "/config/posegraphd.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("@POSEGRAPH_GRAPH_PATH@"), 22, "/usr/share/posegraph/default.pgraph");
+  auto r = parse_config(text, "posegraphd.toml");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->modbus_port, 502);
+  EXPECT_EQ(r->max_clients, 16);
+}
+
+TEST(DaemonConfig, UnknownKeyNamesFileLineAndKey) {
+  const std::string e = err_of(std::string(kMin) + "[modbus]\nport = 1502\nprot = 3\n");
+  EXPECT_NE(e.find("box.toml:5: modbus.prot: unknown key"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, UnknownTable) {
+  const std::string e = err_of(std::string(kMin) + "[moddbus]\nport = 1\n");
+  EXPECT_NE(e.find("box.toml:3: moddbus: unknown table"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, WrongTypeAndRange) {
+  std::string e = err_of(std::string(kMin) + "[modbus]\nport = \"502\"\n");
+  EXPECT_NE(e.find("box.toml:4: modbus.port: expected an integer"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[modbus]\nport = 70000\n");
+  EXPECT_NE(e.find("box.toml:4: modbus.port: 70000 is out of range 1..65535"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[tracking]\nlost_threshold = 1.5\n");
+  EXPECT_NE(e.find("box.toml:4: tracking.lost_threshold"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[camera]\nbackend = \"v4l2\"\n");
+  EXPECT_NE(e.find("box.toml:4: camera.backend: \"v4l2\" is not one of"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, MissingAndInconsistentKeys) {
+  std::string e = err_of("[modbus]\nport = 1502\n");
+  EXPECT_NE(e.find("graph.path: missing key"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[camera]\nbackend = \"file\"\n");
+  EXPECT_NE(e.find("camera.file: missing key"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[gpio]\nbackend = \"gpiod\"\nready_line = 3\nfault_line = 3\n");
+  EXPECT_NE(e.find("used twice"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, SyntaxErrorHasLineAndColumn) {
+  const std::string e = err_of("[graph\npath = 1\n");
+  EXPECT_EQ(e.rfind("box.toml:1:", 0), 0u) << e;
+}
+
+TEST(DaemonConfig, MissingFile) {
+  auto r = load_config("/nonexistent/posegraphd.toml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("/nonexistent/posegraphd.toml"), std::string::npos);
+}

@@ -1,0 +1,224 @@
+// The real posegraphd binary: configuration errors, the no-camera case with the libcamera
+// backend, serving a replayed clip over Modbus, and SIGTERM.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <modbus/modbus.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+
+#include "algo/motion_gen.h"
+#include "algo/pipeline.h"
+#include "daemon/config.h"
+#include "daemon/registers.h"
+#include "daemon/snapshot.h"
+
+using namespace posegraph;
+using namespace posegraph::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A graph and a short replay folder, made once per test run in a temp folder.
+const fs::path& workdir() {
+  static const fs::path dir = [] {
+    fs::path d = fs::temp_directory_path() / ("posegraphd_test_" + std::to_string(getpid()));
+    fs::create_directories(d / "frames");
+    BuildOptions bo;
+    bo.node_threshold = 0.3;
+    bo.edge_threshold = 0.7;
+    auto g = build_graph(generate_training_set(1, 3), Camera{}, bo);
+    EXPECT_TRUE(g.ok()) << g.error();
+    EXPECT_TRUE(g->save((d / "g.pgraph").string()).ok());
+    const Motion clip = generate_demo_motion({});
+    const BodyModel model(clip.skeleton);
+    SilhouetteRenderer r(model, Camera{});
+    Image8 mask(640, 480, 1), parts(640, 480, 1), bgr;
+    std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
+    for (int i = 0, k = 0; i < clip.frame_count() && k < 40; i += 8, ++k) {
+      pose_points(clip.skeleton, clip.frame(i), bo.scale, pts);
+      r.render(pts, mask, &parts);
+      compose_green_screen(mask, &parts, {}, bgr);
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%03d.png", k);
+      cv::imwrite((d / "frames" / name).string(), cv::Mat(480, 640, CV_8UC3, bgr.data.data()));
+    }
+    return d;
+  }();
+  return dir;
+}
+
+int free_port() {
+  // Bind port 0 and read the port back; the daemon binds it right after (SO_REUSEADDR).
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(s);
+  return ntohs(a.sin_port);
+}
+
+std::string write_config(const std::string& name, const std::string& body) {
+  const fs::path p = workdir() / name;
+  std::ofstream(p) << body;
+  return p.string();
+}
+
+struct Proc {
+  pid_t pid = -1;
+  std::string err_path;
+  std::string stderr_text() const {
+    std::ifstream f(err_path);
+    return {std::istreambuf_iterator<char>(f), {}};
+  }
+};
+
+Proc spawn(const std::vector<std::string>& args, const std::string& tag) {
+  Proc p;
+  p.err_path = (workdir() / (tag + ".stderr")).string();
+  p.pid = fork();
+  if (p.pid == 0) {
+    const int fd = ::open(p.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 2);
+    dup2(fd, 1);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(POSEGRAPHD_PATH));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(POSEGRAPHD_PATH, argv.data());
+    _exit(127);
+  }
+  return p;
+}
+
+// Waits up to `ms` for the process to exit; returns its exit status or -1 (still running).
+int wait_exit(pid_t pid, int ms) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  int st = 0;
+  while (std::chrono::steady_clock::now() < end) {
+    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return -1;
+}
+
+int run(const std::vector<std::string>& args, std::string& out, const std::string& tag) {
+  Proc p = spawn(args, tag);
+  const int rc = wait_exit(p.pid, 20000);
+  if (rc < 0) kill(p.pid, SIGKILL), waitpid(p.pid, nullptr, 0);
+  out = p.stderr_text();
+  return rc;
+}
+
+// Reads the first registers of the pose block; false while the daemon is not answering.
+bool read_block(int port, std::uint16_t* regs, int n) {
+  modbus_t* c = modbus_new_tcp("127.0.0.1", port);
+  if (!c) return false;
+  modbus_set_response_timeout(c, 1, 0);
+  bool ok = modbus_connect(c) == 0 && modbus_read_input_registers(c, 0, n, regs) == n;
+  modbus_close(c);
+  modbus_free(c);
+  return ok;
+}
+
+bool eventually(const std::function<bool()>& pred, int ms = 10000) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+std::string graph_section() { return "[graph]\npath = \"" + (workdir() / "g.pgraph").string() + "\"\n"; }
+
+}  // namespace
+
+// Test 5: config errors exit 78 and name the file, the line and the key.
+TEST(Posegraphd, ConfigErrorsExit78WithFileLineAndKey) {
+  std::string out;
+  const std::string bad_key = write_config("bad_key.toml", graph_section() + "[modbus]\nport = 1502\nbindd = \"x\"\n");
+  EXPECT_EQ(run({"--config", bad_key}, out, "bad_key"), kExitConfig);
+  EXPECT_NE(out.find(bad_key + ":5: modbus.bindd: unknown key"), std::string::npos) << out;
+
+  const std::string bad_val = write_config("bad_val.toml", graph_section() + "[tracking]\nlag = -3\n");
+  EXPECT_EQ(run({"--check-config", bad_val}, out, "bad_val"), kExitConfig);
+  EXPECT_NE(out.find(bad_val + ":4: tracking.lag: -3 is out of range"), std::string::npos) << out;
+
+  const std::string no_graph = write_config("no_graph.toml", "[graph]\npath = \"/nonexistent.pgraph\"\n");
+  EXPECT_EQ(run({"--check-config", no_graph}, out, "no_graph"), kExitConfig);
+  EXPECT_NE(out.find("/nonexistent.pgraph"), std::string::npos) << out;
+
+  const std::string bad_joint =
+      write_config("bad_joint.toml", graph_section() + "[modbus]\njoints = [\"Hips\", \"Tail\"]\n");
+  EXPECT_EQ(run({"--check-config", bad_joint}, out, "bad_joint"), kExitConfig);
+  EXPECT_NE(out.find("modbus.joints: \"Tail\""), std::string::npos) << out;
+
+  EXPECT_EQ(run({"--config", (workdir() / "missing.toml").string()}, out, "missing"), kExitConfig);
+  EXPECT_NE(out.find("missing.toml"), std::string::npos) << out;
+
+  const std::string good = write_config("good.toml", graph_section());
+  EXPECT_EQ(run({"--check-config", good}, out, "good"), 0) << out;
+  EXPECT_NE(out.find("OK"), std::string::npos) << out;
+}
+
+// Test 7: the libcamera backend with no camera: a clear error and FAULT, not a crash; and
+// test 4: SIGTERM stops it cleanly (exit 0) within a second.
+TEST(Posegraphd, NoCameraIsAFaultAndSigtermStopsCleanly) {
+  const int port = free_port();
+  const std::string cfg = write_config(
+      "nocam.toml", graph_section() + "[camera]\nbackend = \"libcamera\"\nretry_initial_ms = 100\nretry_max_ms = 200\n"
+                                      "[modbus]\nbind = \"127.0.0.1\"\nport = " + std::to_string(port) + "\n");
+  Proc p = spawn({"--config", cfg}, "nocam");
+  std::uint16_t regs[16] = {};
+  ASSERT_TRUE(eventually([&] { return read_block(port, regs, 16) && (regs[reg::kStatus] & kStatusFault); }))
+      << p.stderr_text();
+  EXPECT_EQ(regs[reg::kError], static_cast<std::uint16_t>(ErrorCode::NoCamera));
+  EXPECT_TRUE(regs[reg::kStatus] & kStatusOnline);
+  EXPECT_FALSE(regs[reg::kStatus] & kStatusReady);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // a few retries
+  EXPECT_EQ(wait_exit(p.pid, 0), -1) << "exited on its own: " << p.stderr_text();
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(p.pid, SIGTERM);
+  const int rc = wait_exit(p.pid, 5000);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(rc, 0) << p.stderr_text();
+  std::printf("  SIGTERM -> exit in %.3f s\n", secs);
+  EXPECT_LT(secs, 1.0);  // a functional bound (the unit's stop contract), not a benchmark
+  const std::string err = p.stderr_text();
+  EXPECT_NE(err.find("no camera"), std::string::npos) << err;
+}
+
+// The daemon replays a frame folder through the file camera and serves the pose over Modbus:
+// sequence advances, READY and TRACKING, and SIGINT stops it too.
+TEST(Posegraphd, ServesAReplayedClip) {
+  const int port = free_port();
+  const std::string cfg = write_config(
+      "replay.toml", graph_section() + "[camera]\nbackend = \"file\"\nfile = \"" + (workdir() / "frames").string() +
+                         "\"\nloop = true\nrealtime = true\n[tracking]\nlag = 2\n[modbus]\nbind = \"127.0.0.1\"\nport = " +
+                         std::to_string(port) + "\n");
+  Proc p = spawn({"--config", cfg}, "replay");
+  std::uint16_t regs[20] = {};
+  ASSERT_TRUE(eventually([&] { return read_block(port, regs, 20) && (regs[reg::kStatus] & kStatusReady); }))
+      << p.stderr_text();
+  const std::uint32_t seq0 = (std::uint32_t{regs[2]} << 16) | regs[3];
+  ASSERT_TRUE(eventually([&] {
+    return read_block(port, regs, 20) && ((std::uint32_t{regs[2]} << 16) | regs[3]) > seq0 + 10 &&
+           (regs[reg::kStatus] & kStatusTracking);
+  })) << p.stderr_text();
+  EXPECT_EQ(regs[reg::kError], 0);
+  EXPECT_GT(regs[reg::kConfidence], 5000);
+  kill(p.pid, SIGINT);
+  EXPECT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
+}
