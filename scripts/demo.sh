@@ -16,16 +16,18 @@ bash scripts/build.sh
 echo
 echo "== posegraphd on the embedded default (config/demo.toml): Modbus on 127.0.0.1:1502"
 ./build/daemon/posegraphd --check-config config/demo.toml
-./build/daemon/posegraphd --config config/demo.toml &
+./build/daemon/posegraphd --config config/demo.toml 2>build/demo/posegraphd.log &
 pid=$!
 trap 'kill -TERM $pid 2>/dev/null; wait $pid 2>/dev/null || true' EXIT
 sleep 2
-echo "-- registers 0..21 (status, error, sequence, timestamp, node, confidence, latency, dropped,"
-echo "   joint count, flags, reserved, then the root's and first joint's angles in 0.01 deg);"
-echo "   see docs/registers.md"
-for i in 1 2 3 4 5; do
-  mbpoll -m tcp -p 1502 -t 3 -r 1 -c 22 -1 127.0.0.1 | sed -n 's/^\[\([0-9]*\)\]:[[:space:]]*/\1=/p' | tr '\n' ' '
-  echo
+echo "-- live pose read over Modbus with mbpoll (registers: docs/registers.md; daemon log: build/demo/posegraphd.log)"
+for i in 1 2 3 4 5 6; do
+  mbpoll -m tcp -p 1502 -t 3 -r 1 -c 25 -1 127.0.0.1 | awk '
+    /^\[[0-9]+\]:/ { i = substr($1, 2, index($1, "]") - 2) + 0; v = $2;
+                      if ($3 ~ /^\(/) { v = $3; gsub(/[()]/, "", v) } r[i] = v }
+    END { printf "status 0x%04x  frame %d  node %d  confidence %.2f  latency %d us  root %.2f %.2f %.2f deg  left hip %.2f %.2f %.2f deg\n",
+                 r[1], r[3] * 65536 + r[4], r[7] * 65536 + r[8], r[9] / 10000, r[10] * 65536 + r[11],
+                 r[17] / 100, r[18] / 100, r[19] / 100, r[20] / 100, r[21] / 100, r[22] / 100 }'
   sleep 1
 done
 if [ "$forever" = 1 ]; then

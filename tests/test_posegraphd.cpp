@@ -51,6 +51,14 @@ const fs::path& workdir() {
       std::snprintf(name, sizeof name, "frame_%03d.png", k);
       cv::imwrite((d / "frames" / name).string(), cv::Mat(480, 640, CV_8UC3, bgr.data.data()));
     }
+    // Removed when the test program exits.
+    static struct Cleanup {
+      fs::path p;
+      ~Cleanup() {
+        std::error_code ec;
+        fs::remove_all(p, ec);
+      }
+    } cleanup{d};
     return d;
   }();
   return dir;
