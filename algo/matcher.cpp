@@ -1,7 +1,11 @@
 #include "matcher.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+
+#include "dot_kernels.h"
 
 namespace posegraph {
 
@@ -19,15 +23,112 @@ double ncc_reference(std::span<const float> a, std::span<const float> b) {
   return (saa > 0 && sbb > 0) ? sab / std::sqrt(saa * sbb) : 0.0;
 }
 
-std::uint32_t dot_u8(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept {
+std::uint32_t dot_u8_scalar(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept {
   // 16-bit products summed in 32 bits: n * 255^2 < 2^32 for n < 66,000 pixels.
   std::uint32_t s = 0;
   for (int i = 0; i < n; ++i) s += static_cast<std::uint32_t>(a[i]) * b[i];
   return s;
 }
 
-Matcher::Matcher(const Graph& g)
+std::uint64_t dot_u16_scalar(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept {
+  // Each product fits in 32 bits (65535^2 < 2^32); the sum is kept in 64.
+  std::uint64_t s = 0;
+  for (int k = 0; k < n; ++k) s += static_cast<std::uint32_t>(a[k]) * b[k];
+  return s;
+}
+
+// ---- Kernel table and selection --------------------------------------------------------------
+
+namespace {
+
+bool always() noexcept {
+  return true;
+}
+
+struct KernelEntry {
+  MatcherKernel kernel;
+  bool (*supported)() noexcept;
+};
+
+// Reference first, then in increasing order of preference.
+constexpr KernelEntry kKernels[] = {
+    {{"scalar", &dot_u8_scalar, &dot_u16_scalar}, &always},
+#if POSEGRAPH_KERNELS_X86
+    {{"sse2", &kernels::dot_u8_sse2, &kernels::dot_u16_sse2}, &always},
+    {{"avx2", &kernels::dot_u8_avx2, &kernels::dot_u16_avx2}, &kernels::cpu_has_avx2},
+#endif
+#if POSEGRAPH_KERNELS_NEON
+    {{"neon", &kernels::dot_u8_neon, &kernels::dot_u16_neon}, &kernels::cpu_has_neon},
+#endif
+#if POSEGRAPH_KERNELS_NEON_DOTPROD
+    {{"neon_dotprod", &kernels::dot_u8_neon_dotprod, &kernels::dot_u16_neon}, &always},
+#endif
+};
+
+// What this CPU runs, probed once.
+const std::vector<const MatcherKernel*>& usable_kernels() {
+  static const std::vector<const MatcherKernel*> v = [] {
+    std::vector<const MatcherKernel*> r;
+    for (const KernelEntry& e : kKernels)
+      if (e.supported()) r.push_back(&e.kernel);
+    return r;
+  }();
+  return v;
+}
+
+const MatcherKernel* find_usable(std::string_view name) noexcept {
+  for (const MatcherKernel* k : usable_kernels())
+    if (name == k->name) return k;
+  return nullptr;
+}
+
+std::atomic<const MatcherKernel*>& active_kernel() {
+  static std::atomic<const MatcherKernel*> active{[] {
+    if (const char* e = std::getenv("POSEGRAPH_MATCHER_KERNEL"); e && *e)
+      if (const MatcherKernel* k = find_usable(e)) return k;
+    return usable_kernels().back();
+  }()};
+  return active;
+}
+
+}  // namespace
+
+std::vector<std::string_view> available_matcher_kernels() {
+  std::vector<std::string_view> names;
+  for (const MatcherKernel* k : usable_kernels()) names.emplace_back(k->name);
+  return names;
+}
+
+const MatcherKernel* find_matcher_kernel(std::string_view name) noexcept {
+  return find_usable(name);
+}
+
+const MatcherKernel& matcher_kernel() noexcept {
+  return *active_kernel().load(std::memory_order_acquire);
+}
+
+const char* matcher_kernel_name() noexcept {
+  return matcher_kernel().name;
+}
+
+bool set_matcher_kernel(std::string_view name) noexcept {
+  const MatcherKernel* k = find_usable(name);
+  if (!k) return false;
+  active_kernel().store(k, std::memory_order_release);
+  return true;
+}
+
+std::uint32_t dot_u8(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept {
+  return matcher_kernel().dot_u8(a, b, n);
+}
+
+// ---- Matcher ---------------------------------------------------------------------------------
+
+Matcher::Matcher(const Graph& g) : Matcher(g, matcher_kernel()) {}
+
+Matcher::Matcher(const Graph& g, const MatcherKernel& kernel)
     : g_(g),
+      k_(&kernel),
       n_(g.canonical().pixels()),
       q_(static_cast<std::size_t>(g.image_stride()), 0),
       coarse_(static_cast<std::size_t>(g.coarse_count()), 0) {}
@@ -49,7 +150,7 @@ Score Matcher::finish(std::uint64_t sab, const NodeStats& b) const noexcept {
 }
 
 Score Matcher::score(int node) const noexcept {
-  return finish(dot_u8(q_.data(), g_.image(node), n_), g_.stats(node));
+  return finish(k_->dot_u8(q_.data(), g_.image(node), n_), g_.stats(node));
 }
 
 // Coarse-to-fine bound. Split both images into m-pixel blocks with sums A_k, B_k. Within a
@@ -63,8 +164,7 @@ double Matcher::upper_bound(int node) const noexcept {
   const NodeStats& b = g_.stats(node);
   if (in_.norm == 0 || b.norm == 0) return 0;
   const std::uint16_t* bc = g_.coarse(node);
-  std::uint64_t cd = 0;
-  for (std::size_t k = 0; k < coarse_.size(); ++k) cd += static_cast<std::uint32_t>(coarse_[k]) * bc[k];
+  const std::uint64_t cd = k_->dot_u16(coarse_.data(), bc, static_cast<int>(coarse_.size()));
   constexpr double m = kCoarseBlock * kCoarseBlock;
   const double sab = (static_cast<double>(cd) +
                       std::sqrt(static_cast<double>(in_.residual) * static_cast<double>(b.residual))) / m;

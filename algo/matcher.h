@@ -4,6 +4,7 @@
 // from the graph file), with a coarse-to-fine cascade that skips candidates that cannot win.
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "graph.h"
@@ -30,9 +31,37 @@ struct CascadeCounters {
   std::uint64_t survivors = 0;   // within the margin of the frame's best
 };
 
+// The integer dot products behind the matcher, one implementation per instruction set. Every
+// kernel returns exactly the scalar reference's result (integer sums, no floating point), so the
+// choice changes speed only, never a score.
+struct MatcherKernel {
+  const char* name;  // "scalar", "sse2", "avx2", "neon", "neon_dotprod"
+  // sum a[i] * b[i] over n bytes, in uint32 (exact for n < 66,000; wraps like uint32 beyond).
+  std::uint32_t (*dot_u8)(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
+  // sum a[i] * b[i] over n uint16 (the coarse level), each product in uint32, summed in uint64.
+  std::uint64_t (*dot_u16)(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
+};
+
+// The kernels this binary has and this CPU runs, reference first ("scalar" is always there)
+// and the fastest last.
+std::vector<std::string_view> available_matcher_kernels();
+// The kernel of that name, or null if it is unknown or this CPU cannot run it.
+const MatcherKernel* find_matcher_kernel(std::string_view name) noexcept;
+// The process-wide kernel new Matchers use. Chosen once, on first use: the one named by
+// $POSEGRAPH_MATCHER_KERNEL (scalar|sse2|avx2|neon|neon_dotprod) if available, else (also for
+// an unknown or unsupported name, silently) the fastest available.
+const MatcherKernel& matcher_kernel() noexcept;
+const char* matcher_kernel_name() noexcept;
+// Makes `name` the process-wide kernel for Matchers constructed from now on; false (and no
+// change) if it is unknown or unsupported here. Thread-safe.
+bool set_matcher_kernel(std::string_view name) noexcept;
+
 class Matcher {
  public:
+  // Uses matcher_kernel() as it is at construction; or the given kernel, which must outlive the
+  // Matcher (those find_matcher_kernel returns are static).
   explicit Matcher(const Graph& g);
+  Matcher(const Graph& g, const MatcherKernel& kernel);
 
   // Sets the frame's quantised canonical distance image (canonical().pixels() bytes). Computes
   // its statistics and coarse level once. Never allocates.
@@ -51,19 +80,24 @@ class Matcher {
                        std::span<Scored> out, CascadeCounters* counters = nullptr) noexcept;
 
   const Graph& graph() const { return g_; }
+  const MatcherKernel& kernel() const { return *k_; }
 
  private:
   Score finish(std::uint64_t sab, const NodeStats& b) const noexcept;
   double upper_bound(int node) const noexcept;
 
   const Graph& g_;
+  const MatcherKernel* k_;
   int n_;
   std::vector<std::uint8_t> q_;
   std::vector<std::uint16_t> coarse_;
   NodeStats in_{};
 };
 
-// Dot product of two byte images (the hot loop; kept simple so compilers vectorise it).
+// Dot product of two byte images with the process-wide kernel (the hot loop).
 std::uint32_t dot_u8(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
+// The portable references every kernel must reproduce bit for bit.
+std::uint32_t dot_u8_scalar(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
+std::uint64_t dot_u16_scalar(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
 
 }  // namespace posegraph

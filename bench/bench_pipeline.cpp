@@ -11,8 +11,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include "algo/evaluate.h"
+#include "algo/matcher.h"
 #include "algo/motion_gen.h"
 #include "algo/pipeline.h"
 
@@ -127,10 +130,11 @@ void BM_DistanceImage(benchmark::State& st) {
 }
 BENCHMARK(BM_DistanceImage)->Unit(benchmark::kMicrosecond);
 
-// Every node scored, fixed point (what a global re-search costs).
-void BM_MatchFixedAllNodes(benchmark::State& st) {
+// Every node scored, fixed point (what a global re-search costs), with the given dot-product
+// kernel (the process default: $POSEGRAPH_MATCHER_KERNEL, else the fastest this CPU has).
+void match_fixed_all_nodes(benchmark::State& st, const MatcherKernel& k) {
   Fixture& f = fixture();
-  Matcher m(f.graph);
+  Matcher m(f.graph, k);
   std::size_t i = 0;
   Score best = 0;
   for (auto _ : st) {
@@ -139,8 +143,43 @@ void BM_MatchFixedAllNodes(benchmark::State& st) {
     benchmark::DoNotOptimize(best);
   }
   st.counters["nodes"] = f.graph.node_count();
+  st.SetLabel(k.name);
+}
+void BM_MatchFixedAllNodes(benchmark::State& st) {
+  match_fixed_all_nodes(st, matcher_kernel());
 }
 BENCHMARK(BM_MatchFixedAllNodes)->Unit(benchmark::kMicrosecond);
+
+// One canonical-size dot product on images already in L1: the kernel alone, no memory traffic.
+void dot_u8_in_cache(benchmark::State& st, const MatcherKernel& k) {
+  const int n = fixture().graph.canonical().pixels();
+  std::vector<std::uint8_t> a(static_cast<std::size_t>(n)), b(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    a[i] = static_cast<std::uint8_t>(i * 7), b[i] = static_cast<std::uint8_t>(i * 13 + 5);
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(a.data());
+    benchmark::DoNotOptimize(k.dot_u8(a.data(), b.data(), n));
+  }
+  st.SetBytesProcessed(static_cast<std::int64_t>(st.iterations()) * 2 * n);
+  st.SetLabel(k.name);
+}
+
+// The same once per kernel this binary and CPU have (BM_MatchFixedAllNodes/kernel:NAME, and the
+// dot product alone as BM_MatchDotU8InCache/kernel:NAME), so the scalar reference and the vector
+// paths compare in one run. Registered during static
+// initialisation, right after the one above.
+const int kPerKernelMatchBenchmarks = [] {
+  for (std::string_view name : available_matcher_kernels()) {
+    const MatcherKernel* k = find_matcher_kernel(name);
+    const std::string bm = "BM_MatchFixedAllNodes/kernel:" + std::string(name);
+    benchmark::RegisterBenchmark(bm.c_str(), [k](benchmark::State& st) {
+      match_fixed_all_nodes(st, *k);
+    })->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_MatchDotU8InCache/kernel:" + std::string(name)).c_str(),
+                                 [k](benchmark::State& st) { dot_u8_in_cache(st, *k); });
+  }
+  return 0;
+}();
 
 // The same in double precision on unquantised images (the reference).
 void BM_MatchFloatAllNodes(benchmark::State& st) {
