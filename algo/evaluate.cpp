@@ -77,9 +77,7 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   const Camera& cam = opt.camera ? *opt.camera : g.camera();
   if (cam.width != g.camera().width || cam.height != g.camera().height)
     return Error{name + ": the camera's image size differs from the graph's"};
-  const BodyModel model(skel);
-  SilhouetteRenderer renderer(model, cam);
-  Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1), bgr;
+  ClipRenderer renderer(skel, cam, scale);
   Segmenter seg(cam.width, cam.height, opt.segment);
   SilhouetteEncoder enc(g.canonical(), cam.width, cam.height);
   Silhouette sil;
@@ -88,16 +86,11 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   std::vector<std::uint8_t> q(nf * px);
   std::vector<char> person(nf);
   std::vector<float> f(px);
-  std::vector<Vec3> pts(2 * skel.joints.size());
   ClipEval r;
   r.name = name;
   r.frames = static_cast<int>(nf);
   for (std::size_t i = 0; i < nf; ++i) {
-    pose_points(skel, clip.frame(frames[i]), scale, pts);
-    renderer.render(pts, mask, &parts);
-    GreenScreenOptions so = opt.screen;
-    so.seed = opt.screen.seed + static_cast<unsigned>(i);
-    compose_green_screen(mask, &parts, so, bgr);
+    const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen);
     person[i] = seg.segment(bgr.view_bgr(), sil) && enc.encode(sil.mask, sil.box, f, {q.data() + i * px, px});
     r.no_person += person[i] ? 0 : 1;
   }

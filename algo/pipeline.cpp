@@ -28,6 +28,24 @@ void pose_points(const Skeleton& skel, std::span<const double> frame, double sca
   for (Vec3& p : points) p.x -= root.x, p.z -= root.z;
 }
 
+ClipRenderer::ClipRenderer(const Skeleton& skel, const Camera& cam, double scale)
+    : skel_(skel),
+      scale_(scale),
+      model_(skel),
+      renderer_(model_, cam),
+      mask_(cam.width, cam.height, 1),
+      parts_(cam.width, cam.height, 1),
+      points_(2 * skel.joints.size()) {}
+
+const Image8& ClipRenderer::render(std::span<const double> frame, unsigned seed, const GreenScreenOptions& screen) {
+  pose_points(skel_, frame, scale_, points_);
+  renderer_.render(points_, mask_, &parts_);
+  GreenScreenOptions so = screen;
+  so.seed = screen.seed + seed;
+  compose_green_screen(mask_, &parts_, so, bgr_);
+  return bgr_;
+}
+
 Result<Graph> build_graph(std::span<const Motion> clips, const Camera& cam, const BuildOptions& opt,
                           const Progress& progress, BuildReport* report, std::vector<float>* float_images) {
   const auto t0 = std::chrono::steady_clock::now();

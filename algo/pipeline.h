@@ -23,6 +23,25 @@ Rect mask_bounds(const Image8& mask);
 // at the origin (the root's horizontal translation is removed; height and rotation are kept).
 void pose_points(const Skeleton& skel, std::span<const double> frame, double scale, std::span<Vec3> points);
 
+// Renders frames of a clip as the installation's camera would see them: the body standing at
+// the origin (pose_points), its silhouette, and a green-screen colour frame around it. Used to
+// make test clips, demos and accuracy evaluations. Buffers are reused between frames.
+class ClipRenderer {
+ public:
+  ClipRenderer(const Skeleton& skel, const Camera& cam, double scale);
+  // The BGR frame for one BVH frame; `seed` varies the sensor noise per frame.
+  const Image8& render(std::span<const double> frame, unsigned seed, const GreenScreenOptions& screen = {});
+  const Image8& mask() const { return mask_; }  // the true silhouette of the last frame
+
+ private:
+  const Skeleton& skel_;
+  double scale_;
+  BodyModel model_;
+  SilhouetteRenderer renderer_;
+  Image8 mask_, parts_, bgr_;
+  std::vector<Vec3> points_;
+};
+
 struct BuildOptions {
   double scale = 0.056444;
   double fps = 30;              // postures are sampled at this rate (<= 0: every frame)

@@ -66,19 +66,9 @@ Graph make_graph(std::string& source) {
 std::vector<Image8> make_frames(const Graph& g) {
   std::vector<Image8> frames;
   const Motion clip = generate_demo_motion({});
-  const BodyModel model(clip.skeleton);
-  SilhouetteRenderer r(model, g.camera());
-  Image8 mask(640, 480, 1), parts(640, 480, 1);
-  std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
-  for (int i = 0; i < clip.frame_count() && frames.size() < 150; i += 4) {
-    pose_points(clip.skeleton, clip.frame(i), g.meta().scale, pts);
-    r.render(pts, mask, &parts);
-    Image8 bgr;
-    GreenScreenOptions so;
-    so.seed = static_cast<unsigned>(i);
-    compose_green_screen(mask, &parts, so, bgr);
-    frames.push_back(std::move(bgr));
-  }
+  ClipRenderer r(clip.skeleton, g.camera(), g.meta().scale);
+  for (int i = 0; i < clip.frame_count() && frames.size() < 150; i += 4)
+    frames.push_back(r.render(clip.frame(i), static_cast<unsigned>(i)));
   return frames;
 }
 

@@ -205,22 +205,15 @@ int render_clip(const Motion& clip, const Camera& cam, double scale, int every, 
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return fail(out + ": cannot create folder: " + ec.message());
-  const BodyModel model(clip.skeleton);
-  SilhouetteRenderer renderer(model, cam);
-  Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1), bgr;
-  std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
+  ClipRenderer renderer(clip.skeleton, cam, scale);
   ProgressLine progress;
   int written = 0;
   const int total = (clip.frame_count() + every - 1) / every;
   for (int f = 0; f < clip.frame_count(); f += every) {
-    pose_points(clip.skeleton, clip.frame(f), scale, pts);
-    renderer.render(pts, mask, &parts);
-    GreenScreenOptions so;
-    so.seed = seed + static_cast<unsigned>(f);
-    compose_green_screen(mask, &parts, so, bgr);
+    const Image8& bgr = renderer.render(clip.frame(f), seed + static_cast<unsigned>(f));
     char name[32];
     std::snprintf(name, sizeof name, "frame_%05d.png", written);
-    const cv::Mat m(bgr.height, bgr.width, CV_8UC3, bgr.data.data());
+    const cv::Mat m(bgr.height, bgr.width, CV_8UC3, const_cast<std::uint8_t*>(bgr.data.data()));
     if (!cv::imwrite((fs::path(out) / name).string(), m)) return fail(out + "/" + name + ": cannot write");
     progress("rendering", ++written, total);
   }

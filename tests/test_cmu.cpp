@@ -76,14 +76,9 @@ TEST(Cmu, FixedPointAgreesWithFloatReferenceOnRealFrames) {
   for (const auto& path : clips(true)) {
     auto clip = read_bvh(path);
     ASSERT_TRUE(clip.ok()) << clip.error();
-    const BodyModel model(clip->skeleton);
-    SilhouetteRenderer r(model, cam);
-    Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1), bgr;
-    std::vector<Vec3> pts(2 * clip->skeleton.joints.size());
+    ClipRenderer r(clip->skeleton, cam, g.meta().scale);
     for (int i = 0; i < clip->frame_count(); i += 8) {
-      pose_points(clip->skeleton, clip->frame(i), g.meta().scale, pts);
-      r.render(pts, mask, &parts);
-      compose_green_screen(mask, &parts, {static_cast<unsigned>(i), 0.35, 4.0}, bgr);
+      const Image8& bgr = r.render(clip->frame(i), static_cast<unsigned>(i));
       ASSERT_TRUE(seg.segment(bgr.view_bgr(), sil));
       ASSERT_TRUE(enc.encode(sil.mask, sil.box, f, q));
       m.set_input(q);

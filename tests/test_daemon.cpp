@@ -39,20 +39,9 @@ const World& world() {
     GenOptions go;
     go.seed = 42;
     const Motion clip = generate_demo_motion(go);
-    const Camera cam = r.graph.camera();
-    const BodyModel model(clip.skeleton);
-    SilhouetteRenderer ren(model, cam);
-    Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1);
-    std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
-    for (int i = 0; i < clip.frame_count() && r.frames.size() < 60; i += 4) {
-      pose_points(clip.skeleton, clip.frame(i), bo.scale, pts);
-      ren.render(pts, mask, &parts);
-      Image8 bgr;
-      GreenScreenOptions so;
-      so.seed = static_cast<unsigned>(i);
-      compose_green_screen(mask, &parts, so, bgr);
-      r.frames.push_back(std::move(bgr));
-    }
+    ClipRenderer ren(clip.skeleton, r.graph.camera(), bo.scale);
+    for (int i = 0; i < clip.frame_count() && r.frames.size() < 60; i += 4)
+      r.frames.push_back(ren.render(clip.frame(i), static_cast<unsigned>(i)));
     return r;
   }();
   return w;
