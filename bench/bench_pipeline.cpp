@@ -77,20 +77,12 @@ Fixture& fixture() {
     // A test clip (generated, so it is the same everywhere), rendered at 30 fps.
     const Motion clip = generate_demo_motion({});
     const Camera cam = f->graph.camera();
-    const BodyModel model(clip.skeleton);
-    SilhouetteRenderer r(model, cam);
-    Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1);
-    std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
+    ClipRenderer r(clip.skeleton, cam, bo.scale);
     Segmenter seg(cam.width, cam.height);
     SilhouetteEncoder enc(f->graph.canonical(), cam.width, cam.height);
     const std::size_t px = static_cast<std::size_t>(f->graph.canonical().pixels());
     for (int i = 0; i < clip.frame_count(); i += 4) {
-      pose_points(clip.skeleton, clip.frame(i), bo.scale, pts);
-      r.render(pts, mask, &parts);
-      Image8 bgr;
-      GreenScreenOptions so;
-      so.seed = static_cast<unsigned>(i);
-      compose_green_screen(mask, &parts, so, bgr);
+      Image8 bgr = r.render(clip.frame(i), static_cast<unsigned>(i));
       Silhouette s;
       if (!seg.segment(bgr.view_bgr(), s)) continue;
       std::vector<std::uint8_t> q(px);
