@@ -186,7 +186,10 @@ TEST(Daemon, StallFaultRecoveryAndGpioSequence) {
   clock.advance(std::chrono::milliseconds(510));
   ASSERT_TRUE(eventually([&] { return gpio.level(StatusLine::Heartbeat) == hb0; }));
 
-  // Stall: no FAULT before the timeout, FAULT just after it.
+  // Stall: no FAULT before the timeout, FAULT just after it. First make sure frames were
+  // captured at the current (mock) time: more than a queue's worth processed since the advance.
+  const std::uint64_t seen = d.frames_processed();
+  ASSERT_TRUE(eventually([&] { return d.frames_processed() > seen + cfg.queue_depth + 2; }));
   cam.stall(std::chrono::milliseconds(5000));
   std::this_thread::sleep_for(std::chrono::milliseconds(150));  // let the queue drain
   clock.advance(std::chrono::milliseconds(cfg.timeout_ms - 50));
