@@ -5,3 +5,9 @@ target_compile_definitions(bench_pipeline PRIVATE POSEGRAPH_SOURCE_DIR="${PROJEC
 add_executable(bench_daemon bench_daemon.cpp)
 target_link_libraries(bench_daemon PRIVATE posegraph_daemon posegraph_flags PkgConfig::MODBUS)
 target_compile_definitions(bench_daemon PRIVATE POSEGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The per-frame pipeline once over raw frames, no benchmark framework: for instruction counts
+# (callgrind, QEMU) and timing, native and cross (see docs/arm-performance.md).
+add_executable(bench_frames bench_frames.cpp)
+target_link_libraries(bench_frames PRIVATE posegraph_algo posegraph_flags)
+target_compile_definitions(bench_frames PRIVATE POSEGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
