@@ -25,13 +25,43 @@ target_compile_options(posegraph_flags INTERFACE
   $<$<BOOL:${POSEGRAPH_WERROR}>:-Werror>)
 
 find_package(PkgConfig REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# OpenCV is used only by the CLI, the file camera backend (hal/file) and some tests; algo and
+# the rest of the daemon do without it. Natively it is required. A cross build (toolchains/)
+# may lack it (Debian's libopencv-dev:arm64 does not co-install with the native one): then the
+# file camera is a stub reporting "built without OpenCV", and the CLI and the tests that need
+# OpenCV are not built.
+find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio)
+if(OpenCV_FOUND)
+  set(POSEGRAPH_HAVE_OPENCV ON)
+elseif(NOT CMAKE_CROSSCOMPILING)
+  message(FATAL_ERROR "OpenCV 4 (core imgproc imgcodecs videoio) was not found. On Debian: "
+    "apt-get install libopencv-dev (or run scripts/install-deps.sh); elsewhere set OpenCV_DIR "
+    "to the folder holding OpenCVConfig.cmake.")
+else()
+  set(POSEGRAPH_HAVE_OPENCV OFF)
+  message(STATUS "OpenCV 4 not found for ${CMAKE_SYSTEM_PROCESSOR}: the file camera is a stub; "
+    "the posegraph CLI and the tests that need OpenCV are not built")
+endif()
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
-find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(algo)
-add_subdirectory(cli)
+if(POSEGRAPH_HAVE_OPENCV)
+  find_package(CLI11 CONFIG REQUIRED)
+  add_subdirectory(cli)
+else()
+  # systemd/ builds the installed default graph with `posegraph build`: without a target CLI
+  # a native posegraph can do it (graph files are the same on every architecture).
+  set(POSEGRAPH_HOST_CLI "" CACHE FILEPATH
+    "A native posegraph CLI that builds the default graph when the CLI is not cross-built")
+  if(POSEGRAPH_HOST_CLI)
+    add_executable(posegraph IMPORTED)
+    set_target_properties(posegraph PROPERTIES IMPORTED_LOCATION "${POSEGRAPH_HOST_CLI}")
+  else()
+    message(STATUS "No target CLI: pass -DPOSEGRAPH_HOST_CLI=/path/to/native/posegraph to build "
+      "the default graph (scripts/cross-build.sh does)")
+  endif()
+endif()
 # The hardware layer; libcamera and libgpiod are optional (stub backends without them, which
 # report "not built with libcamera/libgpiod").
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
@@ -50,3 +80,6 @@ if(POSEGRAPH_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+install(FILES README.md docs/daemon.md docs/registers.md docs/graph-format.md docs/method-notes.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
+include(cmake/Packaging.cmake)

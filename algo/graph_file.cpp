@@ -294,7 +294,10 @@ Status Graph::parse(const std::string& name) {
       return fail(name, std::string("section ") + section_name(id) + " lies outside the file");
     secs[id] = s;
   }
-  auto sec = [&](std::uint32_t id) { return Reader(p + secs[id].off, secs[id].size); };
+  // Sections lie inside the mapped file (checked above), so their sizes fit size_t on 32 bits.
+  auto sec = [&](std::uint32_t id) {
+    return Reader(p + secs[id].off, static_cast<std::size_t>(secs[id].size));
+  };
 
   std::uint32_t n = 0, ch = 0, nj = 0, cw = 0, chh = 0, stride = 0, coarse_n = 0;
   {
@@ -375,7 +378,8 @@ Status Graph::parse(const std::string& name) {
   images_ = p + secs[kImages].off;
   stats_ = reinterpret_cast<const NodeStats*>(p + secs[kStats].off);
   coarse_ = reinterpret_cast<const std::uint16_t*>(p + secs[kCoarse].off);
-  adj_off_ = {reinterpret_cast<const std::uint32_t*>(p + secs[kAdjOffsets].off), N + 1};
+  adj_off_ = {reinterpret_cast<const std::uint32_t*>(p + secs[kAdjOffsets].off),
+              static_cast<std::size_t>(N + 1)};
   if (adj_off_[0] != 0) return fail(name, "adjacency offsets do not start at 0");
   for (std::uint32_t i = 0; i < n; ++i)
     if (adj_off_[i + 1] < adj_off_[i]) return fail(name, "adjacency offsets decrease at node " + std::to_string(i));

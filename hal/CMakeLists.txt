@@ -1,18 +1,29 @@
 # posegraph_hal: the hardware roles (hal/*.h) and their backends, each a sibling folder.
 # libcamera and libgpiod are optional: without them make_libcamera_camera()/make_gpiod_gpio()
 # build as stubs that report "built without ..." (libcamera_supported()/gpiod_supported()).
+# So is OpenCV in a cross build (the file camera, below).
 add_library(posegraph_hal STATIC
   hal.cpp
   system/system_clock.cpp
-  file/file_camera.cpp
   mock/mock_camera.cpp
   mock/mock_gpio.cpp
 )
 target_include_directories(posegraph_hal PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_hal
   PUBLIC posegraph_algo Threads::Threads
-  PRIVATE posegraph_flags opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+  PRIVATE posegraph_flags)
 set_target_properties(posegraph_hal PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The file camera decodes with OpenCV; a cross build without OpenCV gets a stub FileCamera
+# whose start() reports NoCamera, "posegraphd was built without OpenCV".
+if(POSEGRAPH_HAVE_OPENCV)
+  target_sources(posegraph_hal PRIVATE file/file_camera.cpp)
+  target_link_libraries(posegraph_hal
+    PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+else()
+  message(STATUS "posegraph_hal: OpenCV not found, the file camera backend is a stub")
+  target_sources(posegraph_hal PRIVATE file/file_camera_stub.cpp)
+endif()
 
 if(TARGET PkgConfig::LIBCAMERA)
   target_sources(posegraph_hal PRIVATE libcamera/libcamera_camera.cpp)

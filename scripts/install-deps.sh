@@ -11,7 +11,7 @@ apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build pkg-config git ca-certificates \
   libopencv-dev libtomlplusplus-dev libcli11-dev \
   libmodbus-dev libgpiod-dev libcamera-dev libsystemd-dev systemd \
-  mbpoll python3-pymodbus \
+  mbpoll python3-pymodbus mmdebstrap dpkg-dev \
   libgtest-dev libgmock-dev googletest libbenchmark-dev \
   >/dev/null
 echo "install-deps.sh: dependencies installed"

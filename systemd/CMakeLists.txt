@@ -5,6 +5,13 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/posegraphd.service DESTINATION ${POSEG
 
 # The default graph, built here from the project's generated motions, or from a BVH folder
 # given at configure time (-DPOSEGRAPH_DEFAULT_GRAPH_BVH=/path/to/bvh). Never committed.
+# A cross build runs a native posegraph for this (POSEGRAPH_HOST_CLI, see the top-level
+# CMakeLists.txt): graph files are the same on every architecture.
+if(NOT TARGET posegraph)
+  message(FATAL_ERROR "no posegraph CLI to build the default graph with: this cross build has no "
+    "OpenCV for the target, so configure with -DPOSEGRAPH_HOST_CLI=/path/to/native/posegraph "
+    "(scripts/cross-build.sh and scripts/package.sh do that)")
+endif()
 set(POSEGRAPH_DEFAULT_GRAPH_BVH "" CACHE PATH "BVH folder to build the installed default graph from (empty: generated motions)")
 if(POSEGRAPH_DEFAULT_GRAPH_BVH)
   set(_graph_source --bvh ${POSEGRAPH_DEFAULT_GRAPH_BVH})
@@ -22,6 +29,6 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/default.pgraph DESTINATION ${CMAKE_INS
 # The box configuration, pointing at the installed default graph.
 set(POSEGRAPH_GRAPH_PATH "${CMAKE_INSTALL_FULL_DATADIR}/posegraph/default.pgraph")
 configure_file(${PROJECT_SOURCE_DIR}/config/posegraphd.toml ${CMAKE_CURRENT_BINARY_DIR}/posegraphd.toml @ONLY)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/posegraphd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/posegraph)
-install(FILES ${PROJECT_SOURCE_DIR}/config/camera.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/posegraph)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/posegraphd.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/posegraph)
+install(FILES ${PROJECT_SOURCE_DIR}/config/camera.toml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/posegraph)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/posegraphd.sysusers RENAME posegraph.conf DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/sysusers.d)

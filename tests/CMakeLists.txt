@@ -1,10 +1,17 @@
 include(GoogleTest)
+# Cross builds list each program's tests when ctest runs (under the emulator), not at build
+# time, so a cross build also succeeds where no emulator is installed.
+if(CMAKE_CROSSCOMPILING)
+  set(CMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE PRE_TEST)
+endif()
 
 posegraph_add_test(test_bvh test_bvh.cpp)
 posegraph_add_test(test_motion_gen test_motion_gen.cpp)
 posegraph_add_test(test_camera test_camera.cpp)
 posegraph_add_test(test_render test_render.cpp)
-posegraph_add_test(test_segment test_segment.cpp LIBS ${OpenCV_LIBS})
+if(POSEGRAPH_HAVE_OPENCV)  # OpenCV is the reference here; cross builds may lack it
+  posegraph_add_test(test_segment test_segment.cpp LIBS ${OpenCV_LIBS})
+endif()
 posegraph_add_test(test_encode test_encode.cpp)
 posegraph_add_test(test_posture test_posture.cpp)
 posegraph_add_test(test_graph_file test_graph_file.cpp)
@@ -15,11 +22,26 @@ posegraph_add_test(test_cmu test_cmu.cpp LABELS integration mocap)
 posegraph_add_test(test_registers test_registers.cpp LIBS posegraph_modbus)
 posegraph_add_test(test_modbus test_modbus.cpp LIBS posegraph_modbus PkgConfig::MODBUS Threads::Threads)
 posegraph_add_test(test_hal_camera test_hal_camera.cpp LIBS posegraph_hal ${OpenCV_LIBS})
+# Without OpenCV (a cross build) the file camera tests become a test of its stub.
+target_compile_definitions(test_hal_camera PRIVATE POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal)
 posegraph_add_test(test_daemon_config test_daemon_config.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_frame_queue test_frame_queue.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_daemon test_daemon.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS)
 posegraph_add_test(test_posegraphd test_posegraphd.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS ${OpenCV_LIBS})
-target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_PATH="$<TARGET_FILE:posegraphd>")
+target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_PATH="$<TARGET_FILE:posegraphd>"
+  POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  # The test runs under the emulator and execs posegraphd, a target binary: without
+  # binfmt_misc that exec fails, so it runs "EMULATOR ARGS... posegraphd ..." (split on spaces).
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _posegraphd_emulator)
+  target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_EMULATOR="${_posegraphd_emulator}")
+endif()
 add_dependencies(test_posegraphd posegraphd)
 add_test(NAME systemd_unit COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit.sh ${PROJECT_BINARY_DIR})
+# The native .deb installed into a fresh Debian 12 root (needs root, mmdebstrap and the
+# mirror; skipped otherwise). Not part of a cross build's suite: it packages the host build.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME deb_install COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-deb-install.sh)
+  set_tests_properties(deb_install PROPERTIES SKIP_RETURN_CODE 77 LABELS package TIMEOUT 1800)
+endif()

@@ -1,5 +1,6 @@
 // Camera backends: file replay (folder and video), the scripted mock, and libcamera on a
-// machine without a camera. No assertion depends on real elapsed time.
+// machine without a camera. No assertion depends on real elapsed time. Built without OpenCV
+// (a cross build), the file camera is a stub and only that is tested of it.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,9 +12,12 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#if POSEGRAPH_HAVE_OPENCV
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#endif
+#include <array>
 #include <set>
 #include <string>
 #include <thread>
@@ -35,6 +39,7 @@ namespace {
 
 constexpr std::uint64_t kSecond = 1'000'000'000;
 
+#if POSEGRAPH_HAVE_OPENCV
 // A fresh folder removed at the end of the test.
 struct TempDir {
   fs::path path;
@@ -51,12 +56,17 @@ struct TempDir {
   }
 };
 
+#endif
+
+using Bgr = std::array<std::uint8_t, 3>;
+
 // The colour of frame i: distinct per index and exactly preserved by resizing a flat image.
-cv::Vec3b colour(int i) {
+Bgr colour(int i) {
   return {static_cast<unsigned char>(20 * i + 10), static_cast<unsigned char>(200 - 20 * i),
           static_cast<unsigned char>(7 * i + 3)};
 }
 
+#if POSEGRAPH_HAVE_OPENCV
 // Writes n flat frames of w x h as frame_00000.png ... (in reverse order, so the replay
 // order must come from the names) and one file that is not a frame.
 void write_frames(const fs::path& dir, int n, int w, int h) {
@@ -68,8 +78,9 @@ void write_frames(const fs::path& dir, int n, int w, int h) {
   }
   std::ofstream(dir / "notes.txt") << "not a frame\n";
 }
+#endif
 
-cv::Vec3b pixel(const Frame& f, int x, int y) {
+Bgr pixel(const Frame& f, int x, int y) {
   const std::uint8_t* p = f.view.planes[0] + static_cast<std::size_t>(y) * f.view.strides[0] +
                           static_cast<std::size_t>(x) * 3;
   return {p[0], p[1], p[2]};
@@ -77,7 +88,7 @@ cv::Vec3b pixel(const Frame& f, int x, int y) {
 
 // The frame index whose colour matches f's centre (tolerance for lossy video), or -1.
 int frame_index(const Frame& f, int n, int tolerance = 0) {
-  const cv::Vec3b c = pixel(f, f.view.width / 2, f.view.height / 2);
+  const Bgr c = pixel(f, f.view.width / 2, f.view.height / 2);
   for (int i = 0; i < n; ++i) {
     bool ok = true;
     for (int k = 0; k < 3; ++k) ok = ok && std::abs(int{c[k]} - int{colour(i)[k]}) <= tolerance;
@@ -97,6 +108,7 @@ CameraConfig config(int w, int h) {
 
 // ---------------------------------------------------------------------------------------------
 // FileCamera
+#if POSEGRAPH_HAVE_OPENCV
 
 TEST(FileCamera, ReplaysFolderInNameOrderAtTheRequestedSize) {
   TempDir dir;
@@ -357,6 +369,23 @@ TEST(FileCamera, FileThatIsNotAVideoIsAnError) {
   EXPECT_NE(cam.message().find(path.string()), std::string::npos) << cam.message();
 }
 
+#else  // built without OpenCV: the stub
+
+TEST(FileCamera, WithoutOpenCvIsNoCameraSayingWhy) {
+  FileCamera cam({.path = "/nonexistent"});
+  EXPECT_STREQ(cam.backend_name(), "file");
+  EXPECT_EQ(cam.start(config(32, 32)), CameraStatus::NoCamera);
+  EXPECT_EQ(cam.message(), "posegraphd was built without OpenCV: the file camera is not available");
+  Frame f;
+  EXPECT_EQ(cam.next_frame(f, 10ms), CameraStatus::NoCamera);
+  cam.release(f);
+  EXPECT_EQ(f.slot, -1);
+  cam.stop();
+  EXPECT_EQ(cam.frame_count(), 0u);
+}
+
+#endif  // POSEGRAPH_HAVE_OPENCV
+
 // ---------------------------------------------------------------------------------------------
 // MockCamera
 
@@ -457,7 +486,7 @@ TEST(MockCamera, WrongSizeIsReportedAsBadFrameNotHandedOut) {
   EXPECT_EQ(f.slot, -1);
   EXPECT_EQ(f.view.planes[0], nullptr);
   ASSERT_EQ(cam.next_frame(f, 10ms), CameraStatus::Ok);
-  EXPECT_EQ(pixel(f, 0, 0), cv::Vec3b(1, 2, 3));
+  EXPECT_EQ(pixel(f, 0, 0), (Bgr{1, 2, 3}));
   cam.release(f);
   EXPECT_EQ(cam.next_frame(f, 10ms), CameraStatus::BadFrame);
   EXPECT_NE(cam.message().find("10x6"), std::string::npos) << cam.message();
@@ -483,7 +512,7 @@ TEST(MockCamera, GarbageIsNoiseOfTheRightSize) {
   EXPECT_GT(values.size(), 200u);  // noise, not the flat frame
   cam.release(f);
   ASSERT_EQ(cam.next_frame(f, 10ms), CameraStatus::Ok);  // the queued frame is still next
-  EXPECT_EQ(pixel(f, 5, 5), cv::Vec3b(9, 9, 9));
+  EXPECT_EQ(pixel(f, 5, 5), (Bgr{9, 9, 9}));
 }
 
 TEST(MockCamera, RawYuv420Planes) {

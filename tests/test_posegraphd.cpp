@@ -1,5 +1,7 @@
 // The real posegraphd binary: configuration errors, the no-camera case with the libcamera
-// backend, serving a replayed clip over Modbus, and SIGTERM.
+// backend, serving a replayed clip over Modbus, and SIGTERM. In a cross build posegraphd runs
+// through the emulator (POSEGRAPHD_EMULATOR), and without OpenCV the replay becomes a check
+// that the stub file camera is a NoCamera fault.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <modbus/modbus.h>
@@ -12,7 +14,10 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#if POSEGRAPH_HAVE_OPENCV
 #include <opencv2/imgcodecs.hpp>
+#endif
+#include <sstream>
 #include <thread>
 
 #include "algo/motion_gen.h"
@@ -38,6 +43,7 @@ const fs::path& workdir() {
     auto g = build_graph(generate_training_set(1, 3), Camera{}, bo);
     EXPECT_TRUE(g.ok()) << g.error();
     EXPECT_TRUE(g->save((d / "g.pgraph").string()).ok());
+#if POSEGRAPH_HAVE_OPENCV
     const Motion clip = generate_demo_motion({});
     const BodyModel model(clip.skeleton);
     SilhouetteRenderer r(model, Camera{});
@@ -51,6 +57,7 @@ const fs::path& workdir() {
       std::snprintf(name, sizeof name, "frame_%03d.png", k);
       cv::imwrite((d / "frames" / name).string(), cv::Mat(480, 640, CV_8UC3, bgr.data.data()));
     }
+#endif
     // Removed when the test program exits.
     static struct Cleanup {
       fs::path p;
@@ -95,16 +102,23 @@ struct Proc {
 Proc spawn(const std::vector<std::string>& args, const std::string& tag) {
   Proc p;
   p.err_path = (workdir() / (tag + ".stderr")).string();
+  // The command line, built before fork(): [emulator and its arguments] posegraphd args...
+  std::vector<std::string> words;
+#ifdef POSEGRAPHD_EMULATOR
+  std::istringstream emulator(POSEGRAPHD_EMULATOR);
+  for (std::string w; emulator >> w;) words.push_back(w);
+#endif
+  words.push_back(POSEGRAPHD_PATH);
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
   p.pid = fork();
   if (p.pid == 0) {
     const int fd = ::open(p.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 2);
     dup2(fd, 1);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(POSEGRAPHD_PATH));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(POSEGRAPHD_PATH, argv.data());
+    execv(argv[0], argv.data());
     _exit(127);
   }
   return p;
@@ -208,6 +222,7 @@ TEST(Posegraphd, NoCameraIsAFaultAndSigtermStopsCleanly) {
   EXPECT_NE(err.find("no camera"), std::string::npos) << err;
 }
 
+#if POSEGRAPH_HAVE_OPENCV
 // The daemon replays a frame folder through the file camera and serves the pose over Modbus:
 // sequence advances, READY and TRACKING, and SIGINT stops it too.
 TEST(Posegraphd, ServesAReplayedClip) {
@@ -230,3 +245,24 @@ TEST(Posegraphd, ServesAReplayedClip) {
   kill(p.pid, SIGINT);
   EXPECT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
 }
+#else
+// Built without OpenCV (a cross build): the file backend is a NoCamera fault that says why,
+// and SIGINT stops the daemon.
+TEST(Posegraphd, FileBackendWithoutOpenCvIsANoCameraFault) {
+  const int port = free_port();
+  const std::string cfg = write_config(
+      "replay.toml", graph_section() + "[camera]\nbackend = \"file\"\nfile = \"" + (workdir() / "frames").string() +
+                         "\"\nretry_initial_ms = 100\nretry_max_ms = 200\n[modbus]\nbind = \"127.0.0.1\"\nport = " +
+                         std::to_string(port) + "\n");
+  Proc p = spawn({"--config", cfg}, "replay");
+  std::uint16_t regs[16] = {};
+  ASSERT_TRUE(eventually([&] { return read_block(port, regs, 16) && (regs[reg::kStatus] & kStatusFault); }))
+      << p.stderr_text();
+  EXPECT_EQ(regs[reg::kError], static_cast<std::uint16_t>(ErrorCode::NoCamera));
+  EXPECT_FALSE(regs[reg::kStatus] & kStatusReady);
+  kill(p.pid, SIGINT);
+  EXPECT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
+  const std::string err = p.stderr_text();
+  EXPECT_NE(err.find("built without OpenCV"), std::string::npos) << err;
+}
+#endif
