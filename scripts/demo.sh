@@ -21,13 +21,14 @@ pid=$!
 trap 'kill -TERM $pid 2>/dev/null; wait $pid 2>/dev/null || true' EXIT
 sleep 2
 echo "-- live pose read over Modbus with mbpoll (registers: docs/registers.md; daemon log: build/demo/posegraphd.log)"
+echo "   shoulders = LeftArm/RightArm joints, Z Y X rotation in the skeleton's channel order"
 for i in 1 2 3 4 5 6; do
-  mbpoll -m tcp -p 1502 -t 3 -r 1 -c 25 -1 127.0.0.1 | awk '
+  mbpoll -m tcp -p 1502 -t 3 -r 1 -c 55 -1 127.0.0.1 | awk '
     /^\[[0-9]+\]:/ { i = substr($1, 2, index($1, "]") - 2) + 0; v = $2;
                       if ($3 ~ /^\(/) { v = $3; gsub(/[()]/, "", v) } r[i] = v }
-    END { printf "status 0x%04x  frame %d  node %d  confidence %.2f  latency %d us  root %.2f %.2f %.2f deg  left hip %.2f %.2f %.2f deg\n",
+    END { printf "status 0x%04x  frame %d  node %d  confidence %.2f  latency %d us  left shoulder %.1f %.1f %.1f  right shoulder %.1f %.1f %.1f deg\n",
                  r[1], r[3] * 65536 + r[4], r[7] * 65536 + r[8], r[9] / 10000, r[10] * 65536 + r[11],
-                 r[17] / 100, r[18] / 100, r[19] / 100, r[20] / 100, r[21] / 100, r[22] / 100 }'
+                 r[47] / 100, r[48] / 100, r[49] / 100, r[50] / 100, r[51] / 100, r[52] / 100 }'
   sleep 1
 done
 if [ "$forever" = 1 ]; then
