@@ -28,8 +28,8 @@ find_package(PkgConfig REQUIRED)
 # OpenCV is used only by the CLI, the file camera backend (hal/file) and some tests; algo and
 # the rest of the daemon do without it. Natively it is required. A cross build (toolchains/)
 # may lack it (Debian's libopencv-dev:arm64 does not co-install with the native one): then the
-# file camera is a stub reporting "built without OpenCV", and the CLI and the tests that need
-# OpenCV are not built.
+# file camera is a stub reporting "built without OpenCV", the CLI lacks render/track/demo, and
+# the tests that need OpenCV are not built.
 find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio)
 if(OpenCV_FOUND)
   set(POSEGRAPH_HAVE_OPENCV ON)
@@ -40,26 +40,22 @@ elseif(NOT CMAKE_CROSSCOMPILING)
 else()
   set(POSEGRAPH_HAVE_OPENCV OFF)
   message(STATUS "OpenCV 4 not found for ${CMAKE_SYSTEM_PROCESSOR}: the file camera is a stub; "
-    "the posegraph CLI and the tests that need OpenCV are not built")
+    "the posegraph CLI has no render/track/demo; the tests that need OpenCV are not built")
 endif()
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Threads REQUIRED)
 
 add_subdirectory(algo)
-if(POSEGRAPH_HAVE_OPENCV)
-  find_package(CLI11 CONFIG REQUIRED)
-  add_subdirectory(cli)
-else()
-  # systemd/ builds the installed default graph with `posegraph build`: without a target CLI
-  # a native posegraph can do it (graph files are the same on every architecture).
-  set(POSEGRAPH_HOST_CLI "" CACHE FILEPATH
-    "A native posegraph CLI that builds the default graph when the CLI is not cross-built")
+find_package(CLI11 CONFIG REQUIRED)  # header-only (Multi-Arch: foreign), also for cross builds
+add_subdirectory(cli)
+# systemd/ builds the installed default graph with `posegraph build`, which must run on the
+# build machine: a cross build names a native posegraph here (graph files are the same on
+# every architecture). scripts/cross-build.sh and scripts/package.sh pass it.
+if(CMAKE_CROSSCOMPILING)
+  set(POSEGRAPH_HOST_CLI "" CACHE FILEPATH "A native posegraph CLI to build the default graph with")
   if(POSEGRAPH_HOST_CLI)
-    add_executable(posegraph IMPORTED)
-    set_target_properties(posegraph PROPERTIES IMPORTED_LOCATION "${POSEGRAPH_HOST_CLI}")
-  else()
-    message(STATUS "No target CLI: pass -DPOSEGRAPH_HOST_CLI=/path/to/native/posegraph to build "
-      "the default graph (scripts/cross-build.sh does)")
+    add_executable(posegraph_host IMPORTED)
+    set_target_properties(posegraph_host PROPERTIES IMPORTED_LOCATION "${POSEGRAPH_HOST_CLI}")
   endif()
 endif()
 # The hardware layer; libcamera and libgpiod are optional (stub backends without them, which

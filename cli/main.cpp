@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#if POSEGRAPH_HAVE_OPENCV
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#endif
 #include <string>
 #include <thread>
 #include <vector>
@@ -199,6 +201,13 @@ int run_export(const std::string& path, const std::string& out) {
   return 0;
 }
 
+struct TrackArgs {
+  std::string graph, input, out, csv, preview, mode = "path";
+  int lag = 12, preview_every = 1;
+  double fps = 0;
+};
+
+#if POSEGRAPH_HAVE_OPENCV
 // ---- render -----------------------------------------------------------------------------------
 
 int render_clip(const Motion& clip, const Camera& cam, double scale, int every, const std::string& out, unsigned seed) {
@@ -262,11 +271,6 @@ class FrameSource {
   std::size_t i_ = 0;
 };
 
-struct TrackArgs {
-  std::string graph, input, out, csv, preview, mode = "path";
-  int lag = 12, preview_every = 1;
-  double fps = 0;
-};
 
 cv::Mat to_mat(const Image8& img) {
   return cv::Mat(img.height, img.width, img.channels == 3 ? CV_8UC3 : CV_8UC1, const_cast<std::uint8_t*>(img.data.data()));
@@ -413,6 +417,16 @@ int run_track(TrackArgs& a) {
               secs, static_cast<double>(outs.size()) / secs, tracking, static_cast<int>(outs.size()) - tracking, a.out.c_str());
   return 0;
 }
+
+#else
+// Built without OpenCV (a cross build for a board): no image or video files to read or write.
+int render_clip(const Motion&, const Camera&, double, int, const std::string&, unsigned) {
+  return fail("this posegraph was built without OpenCV: `render` (and the demo) are not available");
+}
+int run_track(TrackArgs&) {
+  return fail("this posegraph was built without OpenCV: `track` is not available; use a build with OpenCV");
+}
+#endif
 
 // ---- eval -------------------------------------------------------------------------------------
 

@@ -7,10 +7,15 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/posegraphd.service DESTINATION ${POSEG
 # given at configure time (-DPOSEGRAPH_DEFAULT_GRAPH_BVH=/path/to/bvh). Never committed.
 # A cross build runs a native posegraph for this (POSEGRAPH_HOST_CLI, see the top-level
 # CMakeLists.txt): graph files are the same on every architecture.
-if(NOT TARGET posegraph)
-  message(FATAL_ERROR "no posegraph CLI to build the default graph with: this cross build has no "
-    "OpenCV for the target, so configure with -DPOSEGRAPH_HOST_CLI=/path/to/native/posegraph "
-    "(scripts/cross-build.sh and scripts/package.sh do that)")
+if(CMAKE_CROSSCOMPILING)
+  if(NOT TARGET posegraph_host)
+    message(FATAL_ERROR "a cross build needs a native posegraph to build the default graph: "
+      "configure with -DPOSEGRAPH_HOST_CLI=/path/to/native/posegraph "
+      "(scripts/cross-build.sh and scripts/package.sh do that)")
+  endif()
+  set(_graph_tool posegraph_host)
+else()
+  set(_graph_tool posegraph)
 endif()
 set(POSEGRAPH_DEFAULT_GRAPH_BVH "" CACHE PATH "BVH folder to build the installed default graph from (empty: generated motions)")
 if(POSEGRAPH_DEFAULT_GRAPH_BVH)
@@ -19,9 +24,9 @@ else()
   set(_graph_source --generated --node-threshold 0.25 --edge-threshold 0.6)
 endif()
 add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/default.pgraph
-  COMMAND posegraph build ${_graph_source} --camera ${PROJECT_SOURCE_DIR}/config/camera.toml
+  COMMAND ${_graph_tool} build ${_graph_source} --camera ${PROJECT_SOURCE_DIR}/config/camera.toml
           --out ${CMAKE_CURRENT_BINARY_DIR}/default.pgraph
-  DEPENDS posegraph ${PROJECT_SOURCE_DIR}/config/camera.toml
+  DEPENDS ${_graph_tool} ${PROJECT_SOURCE_DIR}/config/camera.toml
   COMMENT "Building the default posture graph")
 add_custom_target(default_graph ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/default.pgraph)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/default.pgraph DESTINATION ${CMAKE_INSTALL_DATADIR}/posegraph)
