@@ -118,6 +118,14 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
 }
 
 namespace {
+// v is u itself or one of its neighbours (u < 0: anything goes).
+bool in_closed_neighbourhood(const AdjacencyView& g, int u, int v) {
+  if (u < 0 || u == v) return true;
+  for (std::uint32_t w : g.neighbours(u))
+    if (static_cast<int>(w) == v) return true;
+  return false;
+}
+
 void brute(const AdjacencyView& g, std::span<const std::span<const Scored>> frames, int k, int prev,
            std::int64_t acc, std::int64_t& best) {
   if (k == static_cast<int>(frames.size())) {
@@ -126,10 +134,7 @@ void brute(const AdjacencyView& g, std::span<const std::span<const Scored>> fram
   }
   for (const Scored& s : frames[k]) {
     const int v = static_cast<int>(s.node);
-    bool ok = prev < 0 || v == prev;
-    if (!ok)
-      for (std::uint32_t u : g.neighbours(prev)) ok = ok || static_cast<int>(u) == v;
-    if (ok) brute(g, frames, k + 1, v, acc + s.score, best);
+    if (in_closed_neighbourhood(g, prev, v)) brute(g, frames, k + 1, v, acc + s.score, best);
   }
 }
 }  // namespace
@@ -139,13 +144,8 @@ std::int64_t brute_force_best_total(const AdjacencyView& g, int start,
   std::int64_t best = kUnreachable;
   if (frames.empty()) return best;
   // The first frame must be in the closed neighbourhood of start: same rule as a step.
-  for (const Scored& s : frames[0]) {
-    const int v = static_cast<int>(s.node);
-    bool ok = start < 0 || v == start;
-    if (!ok)
-      for (std::uint32_t u : g.neighbours(start)) ok = ok || static_cast<int>(u) == v;
-    if (ok) brute(g, frames, 1, v, s.score, best);
-  }
+  for (const Scored& s : frames[0])
+    if (in_closed_neighbourhood(g, start, static_cast<int>(s.node))) brute(g, frames, 1, static_cast<int>(s.node), s.score, best);
   return best;
 }
 

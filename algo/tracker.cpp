@@ -112,16 +112,24 @@ bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept {
   ++filled_;
   if (filled_ < lag_ + 1) {
     // Seeds for the next frame: this frame's best states (no full window yet).
-    seed_count_ = 0;
-    for (int i = 0; i < s.count && seed_count_ < opt_.hypotheses; ++i) ends_[static_cast<std::size_t>(i)] = {s.states[static_cast<std::size_t>(i)].score, s.states[static_cast<std::size_t>(i)].node};
-    const int k = std::min(s.count, n_);
-    const int top = std::min(k, opt_.hypotheses);
-    std::partial_sort(ends_.begin(), ends_.begin() + top, ends_.begin() + k,
-                      [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-    for (int i = 0; i < top; ++i) seeds_[static_cast<std::size_t>(seed_count_++)] = ends_[static_cast<std::size_t>(i)].second;
+    for (int i = 0; i < s.count; ++i) {
+      const Scored& st = s.states[static_cast<std::size_t>(i)];
+      ends_[static_cast<std::size_t>(i)] = {st.score, st.node};
+    }
+    keep_best_seeds(s.count);
     return false;
   }
   return commit(out);
+}
+
+// The `hypotheses` best of ends_[0, k) (value, then lower node id) become the seeds.
+void Tracker::keep_best_seeds(int k) noexcept {
+  const int top = std::min(k, opt_.hypotheses);
+  std::partial_sort(ends_.begin(), ends_.begin() + top, ends_.begin() + k, [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  for (int i = 0; i < top; ++i) seeds_[static_cast<std::size_t>(i)] = ends_[static_cast<std::size_t>(i)].second;
+  seed_count_ = top;
 }
 
 bool Tracker::flush(TrackOutput& out) noexcept {
@@ -147,13 +155,9 @@ bool Tracker::commit(TrackOutput& out) noexcept {
     // Seeds: the best path ends at the newest frame.
     const auto totals = selector_.last_totals();
     const Slot& lastf = slot(filled_ - 1);
-    const int k = lastf.count;
-    for (int i = 0; i < k; ++i) ends_[static_cast<std::size_t>(i)] = {totals[static_cast<std::size_t>(i)], lastf.states[static_cast<std::size_t>(i)].node};
-    const int top = std::min(k, opt_.hypotheses);
-    std::partial_sort(ends_.begin(), ends_.begin() + top, ends_.begin() + k,
-                      [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-    seed_count_ = 0;
-    for (int i = 0; i < top; ++i) seeds_[static_cast<std::size_t>(seed_count_++)] = ends_[static_cast<std::size_t>(i)].second;
+    for (int i = 0; i < lastf.count; ++i)
+      ends_[static_cast<std::size_t>(i)] = {totals[static_cast<std::size_t>(i)], lastf.states[static_cast<std::size_t>(i)].node};
+    keep_best_seeds(lastf.count);
   }
   out.node = static_cast<std::uint32_t>(committed_);
   out.score = 0;

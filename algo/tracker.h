@@ -81,6 +81,7 @@ class Tracker {
   Slot& slot(int i) { return ring_[static_cast<std::size_t>((head_ + i) % (lag_ + 1))]; }
   void candidates_for_new_frame(bool all) noexcept;
   bool commit(TrackOutput& out) noexcept;
+  void keep_best_seeds(int k) noexcept;
 
   const Graph& g_;
   TrackerOptions opt_;
