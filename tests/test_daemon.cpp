@@ -15,10 +15,13 @@
 #include "hal/mock/mock_camera.h"
 #include "hal/mock/mock_clock.h"
 #include "hal/mock/mock_gpio.h"
+#include "test_support.h"
 
 using namespace posegraph;
 using namespace posegraph::daemon;
 using hal::StatusLine;
+
+using posegraph::test::eventually;
 
 namespace {
 
@@ -53,15 +56,6 @@ Image8 empty_green() {
   return bgr;
 }
 
-// Polls `pred` (real time, bounded) — the daemon's threads run on their own.
-bool eventually(const std::function<bool()>& pred, int ms = 5000) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return pred();
-}
 
 DaemonConfig base_config(int lag) {
   DaemonConfig c;

@@ -23,11 +23,14 @@
 #include <string>
 #include <thread>
 #include <vector>
+#include "test_support.h"
 
 using namespace posegraph::daemon;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 using Bytes = std::vector<std::uint8_t>;
+
+using posegraph::test::eventually;
 
 namespace {
 
@@ -229,14 +232,6 @@ float f32_high_first(const std::vector<std::uint16_t>& r, int at) {
   return f;
 }
 
-bool eventually(const std::function<bool()>& cond, std::chrono::milliseconds timeout = 3000ms) {
-  const auto end = Clock::now() + timeout;
-  while (Clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return cond();
-}
 
 }  // namespace
 

@@ -25,10 +25,13 @@
 #include "daemon/config.h"
 #include "daemon/registers.h"
 #include "daemon/snapshot.h"
+#include "test_support.h"
 
 using namespace posegraph;
 using namespace posegraph::daemon;
 namespace fs = std::filesystem;
+
+using posegraph::test::eventually;
 
 namespace {
 
@@ -154,14 +157,6 @@ bool read_block(int port, std::uint16_t* regs, int n) {
   return ok;
 }
 
-bool eventually(const std::function<bool()>& pred, int ms = 10000) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return false;
-}
 
 std::string graph_section() { return "[graph]\npath = \"" + (workdir() / "g.pgraph").string() + "\"\n"; }
 

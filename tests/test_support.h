@@ -1,6 +1,9 @@
 #pragma once
 // Shared helpers for the tests: small hand-made graphs and the motion-capture location.
 #include <algorithm>
+#include <chrono>
+#include <functional>
+#include <thread>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -24,6 +27,17 @@ inline bool have_mocap() { return std::filesystem::exists(mocap_dir() + "/02_01.
       GTEST_SKIP() << "CMU motion capture not found at " << ::posegraph::test::mocap_dir()          \
                    << " (set POSEGRAPH_MOCAP_DIR to a folder of CMU BVH clips to run this test)";  \
   } while (0)
+
+// Polls `pred` until it holds or `timeout_ms` (real time) passes: for conditions that
+// threads of the code under test bring about on their own. Returns the last answer.
+inline bool eventually(const std::function<bool()>& pred, int timeout_ms = 10000) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pred();
+}
 
 // Smooth synthetic "distance images": distance to a few random discs.
 inline void smooth_image(std::mt19937& rng, CanonicalSize size, std::uint8_t* out) {
