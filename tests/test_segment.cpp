@@ -13,71 +13,14 @@
 #include <vector>
 
 #include "algo/render.h"
+#include "test_body.h"
 
 using namespace posegraph;
 
 namespace {
 
-struct JointSpec {
-  const char* name;
-  const char* parent;
-  Vec3 offset;
-  bool end = false;
-  Vec3 end_site{};
-};
-
-// A CMU-named adult (~1.75 m) standing at the origin in the T-pose, in metres.
-Skeleton person() {
-  const std::vector<JointSpec> spec = {
-      {"Hips", nullptr, {0, 1.05, 0}},
-      {"LHipJoint", "Hips", {0, 0, 0}},
-      {"LeftUpLeg", "LHipJoint", {0.10, -0.10, 0}},
-      {"LeftLeg", "LeftUpLeg", {0.03, -0.44, 0}},
-      {"LeftFoot", "LeftLeg", {0, -0.43, 0}},
-      {"LeftToeBase", "LeftFoot", {0, -0.05, 0.12}, true, {0, 0, 0.06}},
-      {"RHipJoint", "Hips", {0, 0, 0}},
-      {"RightUpLeg", "RHipJoint", {-0.10, -0.10, 0}},
-      {"RightLeg", "RightUpLeg", {-0.03, -0.44, 0}},
-      {"RightFoot", "RightLeg", {0, -0.43, 0}},
-      {"RightToeBase", "RightFoot", {0, -0.05, 0.12}, true, {0, 0, 0.06}},
-      {"LowerBack", "Hips", {0, 0, 0}},
-      {"Spine", "LowerBack", {0, 0.14, 0}},
-      {"Spine1", "Spine", {0, 0.14, 0}},
-      {"Neck", "Spine1", {0, 0, 0}},
-      {"Neck1", "Neck", {0, 0.10, 0}},
-      {"Head", "Neck1", {0, 0.10, 0}, true, {0, 0.11, 0}},
-      {"LeftShoulder", "Spine1", {0, 0, 0}},
-      {"LeftArm", "LeftShoulder", {0.19, 0.05, 0}},
-      {"LeftForeArm", "LeftArm", {0.29, -0.05, 0}},
-      {"LeftHand", "LeftForeArm", {0.25, -0.05, 0}, true, {0.09, 0, 0}},
-      {"RightShoulder", "Spine1", {0, 0, 0}},
-      {"RightArm", "RightShoulder", {-0.19, 0.05, 0}},
-      {"RightForeArm", "RightArm", {-0.29, -0.05, 0}},
-      {"RightHand", "RightForeArm", {-0.25, -0.05, 0}, true, {-0.09, 0, 0}},
-  };
-  Skeleton s;
-  for (const JointSpec& j : spec) {
-    Joint jt;
-    jt.name = j.name;
-    jt.offset = j.offset;
-    jt.has_end_site = j.end;
-    jt.end_site = j.end_site;
-    if (j.parent)
-      for (std::size_t i = 0; i < s.joints.size(); ++i)
-        if (s.joints[i].name == j.parent) jt.parent = static_cast<int>(i);
-    s.joints.push_back(jt);
-  }
-  return s;
-}
-
-std::vector<Vec3> rest_points(const Skeleton& s) {
-  const std::size_t n = s.joints.size();
-  std::vector<Vec3> p(2 * n);
-  for (std::size_t j = 0; j < n; ++j)
-    p[j] = (s.joints[j].parent >= 0 ? p[s.joints[j].parent] : Vec3{}) + s.joints[j].offset;
-  for (std::size_t j = 0; j < n; ++j) p[n + j] = p[j] + s.joints[j].end_site;
-  return p;
-}
+Skeleton person() { return test::cmu_person(false); }
+using test::rest_points;
 
 double iou(const Image8& a, const Image8& b) {
   long inter = 0, uni = 0;
