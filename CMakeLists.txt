@@ -15,6 +15,7 @@ option(POSEGRAPH_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
 include(GNUInstallDirs)
 include(cmake/PosegraphHelpers.cmake)
+include(cmake/PosegraphLibrary.cmake)
 
 # One place for warnings and code generation flags; toolchain files hold none.
 add_library(posegraph_flags INTERFACE)

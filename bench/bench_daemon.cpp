@@ -19,8 +19,9 @@
 #include <filesystem>
 #include <thread>
 
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
 #include "daemon/daemon.h"
 #include "daemon/log.h"
 #include "hal/mock/mock_camera.h"
@@ -55,7 +56,7 @@ Graph make_graph(std::string& source) {
     bo.edge_threshold = 0.6;
     source = "generated motions";
   }
-  auto g = build_graph(clips, Camera{}, bo);
+  auto g = build_graph(clips, CameraModel{}, bo);
   if (!g) {
     std::fprintf(stderr, "bench_daemon: %s\n", g.error().c_str());
     std::exit(1);

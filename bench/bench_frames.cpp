@@ -30,9 +30,11 @@
 #include <string>
 #include <vector>
 
-#include "algo/matcher.h"
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/match/matcher.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
+#include "algo/track/frame_pipeline.h"
 
 using namespace posegraph;
 namespace fs = std::filesystem;
@@ -95,7 +97,7 @@ int make(const std::string& graph_path, const std::string& frames_path, int n) {
     source = "generated motions";
   }
   BuildReport rep;
-  auto g = build_graph(clips, Camera{}, bo, {}, &rep);
+  auto g = build_graph(clips, CameraModel{}, bo, {}, &rep);
   if (!g) {
     std::fprintf(stderr, "bench_frames: %s\n", g.error().c_str());
     return 1;
@@ -107,7 +109,7 @@ int make(const std::string& graph_path, const std::string& frames_path, int n) {
   std::printf("graph: %d nodes, %d edges from %d %s (%zu bytes) -> %s\n", g->node_count(), g->edge_count(),
               rep.clips, source, g->bytes().size(), graph_path.c_str());
 
-  const Camera cam = g->camera();
+  const CameraModel cam = g->camera();
   if (cam.width != kWidth || cam.height != kHeight) {
     std::fprintf(stderr, "bench_frames: the graph camera is %dx%d, not %dx%d\n", cam.width, cam.height, kWidth,
                  kHeight);
@@ -167,7 +169,7 @@ int run(const std::string& graph_path, const std::string& frames_path, int n, in
     std::fprintf(stderr, "bench_frames: %s\n", g.error().c_str());
     return 1;
   }
-  const Camera& cam = g->camera();
+  const CameraModel& cam = g->camera();
   if (cam.width != kWidth || cam.height != kHeight) {
     std::fprintf(stderr, "bench_frames: the graph camera is %dx%d, not %dx%d\n", cam.width, cam.height, kWidth,
                  kHeight);

@@ -14,10 +14,12 @@
 #include <string>
 #include <string_view>
 
-#include "algo/evaluate.h"
-#include "algo/matcher.h"
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/offline/evaluate.h"
+#include "algo/match/matcher.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
+#include "algo/track/frame_pipeline.h"
 
 using namespace posegraph;
 namespace fs = std::filesystem;
@@ -66,7 +68,7 @@ Fixture& fixture() {
       bo.edge_threshold = 0.4;
       f->source = "generated motions";
     }
-    auto g = build_graph(clips, Camera{}, bo, {}, nullptr, &f->node_float);
+    auto g = build_graph(clips, CameraModel{}, bo, {}, nullptr, &f->node_float);
     if (!g) {
       std::fprintf(stderr, "bench: %s\n", g.error().c_str());
       std::exit(1);
@@ -76,7 +78,7 @@ Fixture& fixture() {
 
     // A test clip (generated, so it is the same everywhere), rendered at 30 fps.
     const Motion clip = generate_demo_motion({});
-    const Camera cam = f->graph.camera();
+    const CameraModel cam = f->graph.camera();
     ClipRenderer r(clip.skeleton, cam, bo.scale);
     Segmenter seg(cam.width, cam.height);
     SilhouetteEncoder enc(f->graph.canonical(), cam.width, cam.height);

@@ -20,9 +20,11 @@
 #include <thread>
 #include <vector>
 
-#include "algo/evaluate.h"
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/offline/evaluate.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
+#include "algo/track/frame_pipeline.h"
 
 namespace fs = std::filesystem;
 using namespace posegraph;
@@ -102,8 +104,8 @@ Result<std::vector<Motion>> read_clips(const std::vector<std::string>& files) {
   return clips;
 }
 
-Result<Camera> camera_or_default(const std::string& path) {
-  if (path.empty()) return Camera{};
+Result<CameraModel> camera_or_default(const std::string& path) {
+  if (path.empty()) return CameraModel{};
   return load_camera(path);
 }
 
@@ -210,7 +212,7 @@ struct TrackArgs {
 #if POSEGRAPH_HAVE_OPENCV
 // ---- render -----------------------------------------------------------------------------------
 
-int render_clip(const Motion& clip, const Camera& cam, double scale, int every, const std::string& out, unsigned seed) {
+int render_clip(const Motion& clip, const CameraModel& cam, double scale, int every, const std::string& out, unsigned seed) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return fail(out + ": cannot create folder: " + ec.message());
@@ -279,7 +281,7 @@ cv::Mat to_mat(const Image8& img) {
 // Input | extracted silhouette | matched node's silhouette | skeleton over the input.
 void write_preview(const std::string& dir, std::int64_t index, const cv::Mat& input, const Silhouette& sil, bool person,
                    const Graph& g, const TrackOutput& o, SilhouetteRenderer& renderer) {
-  const Camera& cam = g.camera();
+  const CameraModel& cam = g.camera();
   const Skeleton& skel = g.skeleton();
   std::vector<Vec3> pts(2 * skel.joints.size());
   std::vector<double> frame(g.channels(0).size());
@@ -339,7 +341,7 @@ int run_track(TrackArgs& a) {
   else if (a.mode == "full") po.tracker.mode = TrackMode::Full;
   else if (a.mode != "path") return fail("--mode must be path, full or global");
   FramePipeline pipe(*g, po);
-  const Camera& cam = g->camera();
+  const CameraModel& cam = g->camera();
   const BodyModel model(g->skeleton());
   SilhouetteRenderer renderer(model, cam);
 
@@ -420,7 +422,7 @@ int run_track(TrackArgs& a) {
 
 #else
 // Built without OpenCV (a cross build for a board): no image or video files to read or write.
-int render_clip(const Motion&, const Camera&, double, int, const std::string&, unsigned) {
+int render_clip(const Motion&, const CameraModel&, double, int, const std::string&, unsigned) {
   return fail("this posegraph was built without OpenCV: `render` (and the demo) are not available");
 }
 int run_track(TrackArgs&) {
@@ -485,7 +487,7 @@ std::vector<ClipEval> eval_parallel(const Graph& g, const std::vector<Motion>& c
 int run_eval(EvalArgs& a) {
   auto g = Graph::load(a.graph);
   if (!g) return fail(g.error());
-  Camera cam = g->camera();
+  CameraModel cam = g->camera();
   if (!a.camera.empty()) {
     auto c = load_camera(a.camera);
     if (!c) return fail(c.error());
@@ -518,7 +520,7 @@ int run_demo(const std::string& out_dir) {
   if (ec) return fail(out_dir + ": cannot create folder: " + ec.message());
   std::printf("posegraph demo: generated motions -> graph -> rendered clip -> tracking -> accuracy\n");
   const std::vector<Motion> train = generate_training_set(kGeneratedSeeds, kGeneratedSeconds);
-  const Camera cam;
+  const CameraModel cam;
   BuildOptions bo;
   bo.node_threshold = 0.25;
   bo.edge_threshold = 0.6;
@@ -602,7 +604,7 @@ int main(int argc, char** argv) {
 
   std::string r_clip, r_camera, r_out;
   int r_every = 1;
-  double r_scale = 0.056444;
+  double r_scale = kCmuMetresPerUnit;
   auto* render = app.add_subcommand("render", "Render green-screen PNG frames of a clip");
   render->add_option("CLIP", r_clip, "BVH clip")->required();
   render->add_option("--camera", r_camera, "Camera file (TOML)");

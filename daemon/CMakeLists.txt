@@ -11,7 +11,7 @@ add_library(posegraph_daemon STATIC
   status_lines.cpp)
 target_include_directories(posegraph_daemon PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_daemon
-  PUBLIC posegraph_algo posegraph_hal posegraph_modbus PkgConfig::SYSTEMD
+  PUBLIC posegraph_track posegraph_hal posegraph_modbus PkgConfig::SYSTEMD
   PRIVATE posegraph_flags PkgConfig::TOMLPP)
 
 add_executable(posegraphd main.cpp)

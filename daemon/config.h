@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "algo/result.h"
+#include "algo/core/result.h"
 
 namespace posegraph::daemon {
 

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "algo/evaluate.h"
-#include "algo/pipeline.h"
+#include "algo/mocap/joints.h"
+#include "algo/track/frame_pipeline.h"
 #include "log.h"
 #include "modbus_server.h"
 #include "status_lines.h"
@@ -49,7 +49,7 @@ Daemon::~Daemon() { stop(); }
 int Daemon::modbus_port() const { return modbus_ ? modbus_->port() : 0; }
 
 Status Daemon::start() {
-  const Camera& gc = parts_.graph.camera();
+  const CameraModel& gc = parts_.graph.camera();
   if (cfg_.width != gc.width || cfg_.height != gc.height)
     return Error{cfg_.source + ": camera.width/height " + std::to_string(cfg_.width) + "x" + std::to_string(cfg_.height) +
                  " differ from the graph's camera " + std::to_string(gc.width) + "x" + std::to_string(gc.height)};

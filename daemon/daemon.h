@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "algo/graph.h"
-#include "algo/result.h"
+#include "algo/graph/graph.h"
+#include "algo/core/result.h"
 #include "config.h"
 #include "frame_queue.h"
 #include "hal/camera.h"

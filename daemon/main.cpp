@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "algo/graph.h"
+#include "algo/graph/graph.h"
 #include "config.h"
 #include "daemon.h"
 #include "hal/file/file_camera.h"
@@ -51,7 +51,7 @@ int load(const std::string& path, Loaded& out) {
     return kExitConfig;
   }
   out.graph = std::move(g).value();
-  const Camera& gc = out.graph.camera();
+  const CameraModel& gc = out.graph.camera();
   if (gc.width != out.cfg.width || gc.height != out.cfg.height) {
     std::fprintf(stderr,
                  "posegraphd: configuration error: %s: camera.width/height %dx%d differ from the graph's camera %dx%d\n",

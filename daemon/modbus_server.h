@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "algo/result.h"
+#include "algo/core/result.h"
 #include "daemon/registers.h"
 #include "daemon/snapshot.h"
 

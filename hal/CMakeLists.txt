@@ -10,7 +10,7 @@ add_library(posegraph_hal STATIC
 )
 target_include_directories(posegraph_hal PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_hal
-  PUBLIC posegraph_algo Threads::Threads
+  PUBLIC posegraph_core Threads::Threads
   PRIVATE posegraph_flags)
 set_target_properties(posegraph_hal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "algo/image.h"
+#include "algo/core/image.h"
 
 namespace posegraph::hal {
 

@@ -7,7 +7,8 @@ endif()
 
 posegraph_add_test(test_bvh test_bvh.cpp)
 posegraph_add_test(test_motion_gen test_motion_gen.cpp)
-posegraph_add_test(test_camera test_camera.cpp)
+posegraph_add_test(test_joints test_joints.cpp)
+posegraph_add_test(test_camera_model test_camera_model.cpp)
 posegraph_add_test(test_render test_render.cpp)
 if(POSEGRAPH_HAVE_OPENCV)  # OpenCV is the reference here; cross builds may lack it
   posegraph_add_test(test_segment test_segment.cpp LIBS ${OpenCV_LIBS})

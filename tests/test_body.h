@@ -3,7 +3,7 @@
 // posed by its offsets alone (no BVH or forward kinematics involved).
 #include <vector>
 
-#include "algo/bvh.h"
+#include "algo/mocap/bvh.h"
 
 namespace posegraph::test {
 

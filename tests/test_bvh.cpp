@@ -1,5 +1,6 @@
 // BVH reader, writer and forward kinematics.
-#include "algo/bvh.h"
+#include "algo/mocap/bvh.h"
+#include "algo/core/units.h"
 
 #include <gtest/gtest.h>
 
@@ -18,7 +19,7 @@
 namespace posegraph {
 namespace {
 
-constexpr double kCmuScale = 0.056444;
+constexpr double kCmuScale = kCmuMetresPerUnit;
 
 // Three joints, unusual channel orders, one End Site, two frames.
 constexpr const char* kSmall =

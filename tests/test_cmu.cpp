@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "algo/evaluate.h"
+#include "algo/offline/evaluate.h"
 #include "test_support.h"
 
 using namespace posegraph;
@@ -38,7 +38,7 @@ const Built& built() {
       EXPECT_TRUE(m.ok()) << m.error();
       if (m) train.push_back(std::move(m).value());
     }
-    auto g = build_graph(train, Camera{}, BuildOptions{}, {}, &r.report, &r.node_float);
+    auto g = build_graph(train, CameraModel{}, BuildOptions{}, {}, &r.report, &r.node_float);
     EXPECT_TRUE(g.ok()) << g.error();
     if (g) r.graph = std::move(g).value();
     return r;
@@ -65,7 +65,7 @@ TEST(Cmu, FixedPointAgreesWithFloatReferenceOnRealFrames) {
   const Graph& g = b.graph;
   const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
   Matcher m(g);
-  const Camera cam = g.camera();
+  const CameraModel cam = g.camera();
   Segmenter seg(cam.width, cam.height);
   SilhouetteEncoder enc(g.canonical(), cam.width, cam.height);
   Silhouette sil;

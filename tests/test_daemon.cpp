@@ -8,8 +8,10 @@
 #include <functional>
 #include <thread>
 
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
+#include "algo/track/frame_pipeline.h"
 #include "daemon/daemon.h"
 #include "daemon/registers.h"
 #include "hal/mock/mock_camera.h"
@@ -36,7 +38,7 @@ const World& world() {
     BuildOptions bo;
     bo.node_threshold = 0.3;
     bo.edge_threshold = 0.7;
-    auto g = build_graph(generate_training_set(2, 4), Camera{}, bo);
+    auto g = build_graph(generate_training_set(2, 4), CameraModel{}, bo);
     EXPECT_TRUE(g.ok()) << g.error();
     r.graph = std::move(g).value();
     GenOptions go;

@@ -1,4 +1,4 @@
-#include "algo/encode.h"
+#include "algo/vision/encode.h"
 
 #include <gtest/gtest.h>
 

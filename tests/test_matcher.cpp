@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "algo/matcher.h"
+#include "algo/match/matcher.h"
 #include "test_support.h"
 
 using namespace posegraph;

@@ -1,6 +1,7 @@
 // Procedural motions on the CMU-like skeleton: structure, sign conventions (checked with
 // forward kinematics), plausibility, determinism and continuity.
-#include "algo/motion_gen.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/core/units.h"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +16,7 @@
 namespace posegraph {
 namespace {
 
-constexpr double kScale = 0.056444;  // CMU units -> metres
+constexpr double kScale = kCmuMetresPerUnit;
 
 const std::vector<std::string> kCmuNames = {
     "Hips",         "LHipJoint",      "LeftUpLeg",      "LeftLeg",         "LeftFoot",

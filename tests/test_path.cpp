@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "algo/path.h"
+#include "algo/track/path.h"
 
 using namespace posegraph;
 

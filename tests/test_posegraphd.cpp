@@ -20,8 +20,9 @@
 #include <sstream>
 #include <thread>
 
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
 #include "daemon/config.h"
 #include "daemon/registers.h"
 #include "daemon/snapshot.h"
@@ -43,13 +44,13 @@ const fs::path& workdir() {
     BuildOptions bo;
     bo.node_threshold = 0.3;
     bo.edge_threshold = 0.7;
-    auto g = build_graph(generate_training_set(1, 3), Camera{}, bo);
+    auto g = build_graph(generate_training_set(1, 3), CameraModel{}, bo);
     EXPECT_TRUE(g.ok()) << g.error();
     EXPECT_TRUE(g->save((d / "g.pgraph").string()).ok());
 #if POSEGRAPH_HAVE_OPENCV
     const Motion clip = generate_demo_motion({});
     const BodyModel model(clip.skeleton);
-    SilhouetteRenderer r(model, Camera{});
+    SilhouetteRenderer r(model, CameraModel{});
     Image8 mask(640, 480, 1), parts(640, 480, 1), bgr;
     std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
     for (int i = 0, k = 0; i < clip.frame_count() && k < 40; i += 8, ++k) {

@@ -1,7 +1,7 @@
 // Posture vectors, thinning (METHOD.md §1, checked against hand-computed examples) and edges.
 #include <gtest/gtest.h>
 
-#include "algo/posture.h"
+#include "algo/mocap/posture.h"
 
 using namespace posegraph;
 

@@ -1,4 +1,4 @@
-#include "algo/render.h"
+#include "algo/offline/render.h"
 
 #include <gtest/gtest.h>
 
@@ -104,7 +104,7 @@ TEST(BodyModel, AliasesAndUnknownJoints) {
 
 class RenderTest : public ::testing::Test {
  protected:
-  Camera cam;  // 640x480, fov 45, at (0, 1, 4) looking at (0, 0.9, 0)
+  CameraModel cam;  // 640x480, fov 45, at (0, 1, 4) looking at (0, 0.9, 0)
 };
 
 TEST_F(RenderTest, StandingPersonIsCentredWithPlausibleHeight) {

@@ -1,4 +1,4 @@
-#include "algo/segment.h"
+#include "algo/vision/segment.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "algo/render.h"
+#include "algo/offline/render.h"
 #include "test_body.h"
 
 using namespace posegraph;
@@ -89,7 +89,7 @@ class SegmentTest : public ::testing::Test {
   void SetUp() override {
     const Skeleton s = person();
     const BodyModel model(s);
-    SilhouetteRenderer(model, Camera{}).render(rest_points(s), truth, &parts);
+    SilhouetteRenderer(model, CameraModel{}).render(rest_points(s), truth, &parts);
     opt.gradient = 0.5;
     opt.noise_sigma = 6;
     compose_green_screen(truth, &parts, opt, frame);

@@ -11,7 +11,7 @@
 #include <random>
 #include <string>
 
-#include "algo/graph.h"
+#include "algo/graph/graph.h"
 
 namespace posegraph::test {
 

@@ -2,9 +2,9 @@
 // not seen, track them, and check the accuracy against the truth and the baselines.
 #include <gtest/gtest.h>
 
-#include "algo/evaluate.h"
-#include "algo/motion_gen.h"
-#include "algo/pipeline.h"
+#include "algo/offline/evaluate.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/build.h"
 
 using namespace posegraph;
 
@@ -16,7 +16,7 @@ const Graph& generated_graph() {
     BuildOptions bo;
     bo.node_threshold = 0.25;
     bo.edge_threshold = 0.6;
-    auto r = build_graph(train, Camera{}, bo);
+    auto r = build_graph(train, CameraModel{}, bo);
     EXPECT_TRUE(r.ok()) << r.error();
     return std::move(r).value();
   }();

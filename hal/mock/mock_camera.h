@@ -15,7 +15,7 @@
 #include <mutex>
 #include <vector>
 
-#include "algo/image.h"
+#include "algo/core/image.h"
 #include "hal/camera.h"
 #include "hal/clock.h"
 #include "hal/detail/status_message.h"

@@ -1,0 +1,400 @@
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <array>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "algo/graph/graph.h"
+
+#include "algo/graph/node_stats.h"
+
+namespace posegraph {
+namespace {
+
+constexpr char kMagic[8] = {'P', 'S', 'G', 'R', 'A', 'P', 'H', '1'};
+constexpr std::uint32_t kByteOrderMark = 0x01020304;
+constexpr std::size_t kHeaderSize = 64;
+constexpr std::size_t kAlign = 64;
+
+enum SectionId : std::uint32_t {
+  kMeta = 1,
+  kSkeleton,
+  kCamera,
+  kChannels,
+  kPositions,
+  kImages,
+  kStats,
+  kCoarse,
+  kAdjOffsets,
+  kAdj,
+  kSectionCount = kAdj
+};
+const char* section_name(std::uint32_t id) {
+  static const char* names[] = {"?",      "META",  "SKELETON", "CAMERA",      "CHANNELS", "POSITIONS",
+                                "IMAGES", "STATS", "COARSE",   "ADJ_OFFSETS", "ADJ"};
+  return id <= kSectionCount ? names[id] : "?";
+}
+
+static_assert(std::endian::native == std::endian::little,
+              "graph files are little-endian and used in place; big-endian hosts are unsupported");
+
+std::uint32_t crc32(const std::uint8_t* p, std::size_t n) {
+  static const auto table = [] {
+    std::array<std::uint32_t, 256> t{};
+    for (std::uint32_t i = 0; i < 256; ++i) {
+      std::uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) c = table[(c ^ p[i]) & 0xFF] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+class Writer {
+ public:
+  std::vector<std::uint8_t> out;
+  template <class T>
+  void put(T v) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+    out.insert(out.end(), p, p + sizeof(T));
+  }
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const std::uint8_t*>(p);
+    out.insert(out.end(), b, b + n);
+  }
+  void align() { out.resize((out.size() + kAlign - 1) / kAlign * kAlign, 0); }
+};
+
+class Reader {
+ public:
+  Reader(const std::uint8_t* p, std::size_t n) : p_(p), n_(n) {}
+  template <class T>
+  bool get(T& v) {
+    if (n_ - pos_ < sizeof(T)) return false;
+    std::memcpy(&v, p_ + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return true;
+  }
+  bool bytes(std::string& s, std::size_t len) {
+    if (n_ - pos_ < len) return false;
+    s.assign(reinterpret_cast<const char*>(p_ + pos_), len);
+    pos_ += len;
+    return true;
+  }
+
+ private:
+  const std::uint8_t* p_;
+  std::size_t n_, pos_ = 0;
+};
+
+Error fail(const std::string& name, const std::string& what) {
+  return Error{name + ": " + what};
+}
+
+}  // namespace
+
+Result<Graph> make_graph(const GraphContents& c) {
+  const std::size_t n = c.adjacency.size();
+  const std::size_t ch = static_cast<std::size_t>(c.skeleton.channel_count);
+  const std::size_t j = c.skeleton.joints.size();
+  const std::size_t px = static_cast<std::size_t>(c.canonical.pixels());
+  if (n == 0) return Error{"graph has no nodes"};
+  if (c.canonical.width % kCoarseBlock || c.canonical.height % kCoarseBlock ||
+      c.canonical.width <= 0 || c.canonical.height <= 0)
+    return Error{"canonical size must be a positive multiple of 4 in both directions"};
+  if (c.channels.size() != n * ch || c.positions.size() != n * j * 3 || c.images.size() != n * px)
+    return Error{"graph contents have inconsistent sizes"};
+  if (c.meta.tpose_node >= n) return Error{"T-pose node out of range"};
+
+  const std::size_t stride = (px + 31) / 32 * 32;
+  const std::size_t coarse_n = px / (kCoarseBlock * kCoarseBlock);
+
+  std::array<Writer, kSectionCount + 1> sec;
+  {
+    Writer& w = sec[kMeta];
+    w.put(c.meta.scale), w.put(c.meta.fps), w.put(c.meta.node_threshold), w.put(c.meta.edge_threshold);
+    w.put(c.meta.tpose_node), w.put(c.meta.source_frames), w.put(c.meta.source_clips);
+    w.put(static_cast<std::uint32_t>(n)), w.put(static_cast<std::uint32_t>(ch));
+    w.put(static_cast<std::uint32_t>(j));
+    w.put(static_cast<std::uint32_t>(c.canonical.width));
+    w.put(static_cast<std::uint32_t>(c.canonical.height));
+    w.put(static_cast<std::uint32_t>(stride)), w.put(static_cast<std::uint32_t>(coarse_n));
+  }
+  {
+    Writer& w = sec[kSkeleton];
+    w.put(static_cast<std::uint32_t>(j));
+    for (const Joint& jt : c.skeleton.joints) {
+      w.put(static_cast<std::uint32_t>(jt.name.size()));
+      w.bytes(jt.name.data(), jt.name.size());
+      w.put(static_cast<std::int32_t>(jt.parent));
+      w.put(jt.offset.x), w.put(jt.offset.y), w.put(jt.offset.z);
+      w.put(static_cast<std::uint32_t>(jt.channels.size()));
+      for (Channel k : jt.channels) w.put(static_cast<std::uint8_t>(k));
+      w.put(static_cast<std::uint8_t>(jt.has_end_site));
+      w.put(jt.end_site.x), w.put(jt.end_site.y), w.put(jt.end_site.z);
+    }
+  }
+  {
+    Writer& w = sec[kCamera];
+    w.put(static_cast<std::int32_t>(c.camera.width)), w.put(static_cast<std::int32_t>(c.camera.height));
+    w.put(c.camera.fov_y_deg);
+    for (const Vec3& v : {c.camera.position, c.camera.look_at, c.camera.up})
+      w.put(v.x), w.put(v.y), w.put(v.z);
+  }
+  sec[kChannels].bytes(c.channels.data(), c.channels.size() * sizeof(float));
+  sec[kPositions].bytes(c.positions.data(), c.positions.size() * sizeof(float));
+  std::vector<std::uint16_t> coarse(coarse_n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* img = c.images.data() + i * px;
+    sec[kImages].bytes(img, px);
+    sec[kImages].out.resize((i + 1) * stride, 0);
+    const NodeStats s = image_stats(img, c.canonical, coarse.data());
+    sec[kStats].put(s);
+    sec[kCoarse].bytes(coarse.data(), coarse_n * sizeof(std::uint16_t));
+  }
+  std::uint32_t off = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sec[kAdjOffsets].put(off);
+    for (std::uint32_t v : c.adjacency[i]) {
+      if (v >= n || v == i) return Error{"adjacency of node " + std::to_string(i) + " is invalid"};
+      sec[kAdj].put(v);
+    }
+    off += static_cast<std::uint32_t>(c.adjacency[i].size());
+  }
+  sec[kAdjOffsets].put(off);
+
+  Writer file;
+  file.out.resize(kHeaderSize, 0);
+  const std::size_t table_at = file.out.size();
+  file.out.resize(table_at + kSectionCount * 24, 0);
+  file.align();
+  std::array<std::uint64_t, kSectionCount + 1> offsets{};
+  for (std::uint32_t id = 1; id <= kSectionCount; ++id) {
+    offsets[id] = file.out.size();
+    file.bytes(sec[id].out.data(), sec[id].out.size());
+    file.align();
+  }
+  Writer table;
+  for (std::uint32_t id = 1; id <= kSectionCount; ++id) {
+    table.put(id), table.put(std::uint32_t{0}), table.put(offsets[id]);
+    table.put(static_cast<std::uint64_t>(sec[id].out.size()));
+  }
+  std::memcpy(file.out.data() + table_at, table.out.data(), table.out.size());
+  Writer hdr;
+  hdr.bytes(kMagic, 8);
+  hdr.put(kGraphVersion), hdr.put(kByteOrderMark);
+  hdr.put(static_cast<std::uint64_t>(file.out.size()));
+  hdr.put(static_cast<std::uint32_t>(kSectionCount)), hdr.put(std::uint32_t{0});
+  const std::uint64_t crc = crc32(file.out.data() + kHeaderSize, file.out.size() - kHeaderSize);
+  hdr.put(crc);
+  std::memcpy(file.out.data(), hdr.out.data(), hdr.out.size());
+  return Graph::from_bytes(std::move(file.out), "<built graph>");
+}
+
+Result<Graph> Graph::from_bytes(std::vector<std::uint8_t> bytes, const std::string& name) {
+  Graph g;
+  g.size_ = bytes.size();
+  g.buf_.words.resize((bytes.size() + 7) / 8);
+  if (!bytes.empty()) std::memcpy(g.buf_.data(), bytes.data(), bytes.size());
+  if (Status s = g.parse(name); !s) return Error{s.error()};
+  return g;
+}
+
+Result<Graph> Graph::load(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return Error{path + ": cannot open graph file: " + std::strerror(errno)};
+  const off_t end = ::lseek(fd, 0, SEEK_END);
+  if (end < 0 || ::lseek(fd, 0, SEEK_SET) != 0) {
+    ::close(fd);
+    return Error{path + ": cannot seek: " + std::strerror(errno)};
+  }
+  Graph g;
+  g.size_ = static_cast<std::size_t>(end);
+  g.buf_.words.resize((g.size_ + 7) / 8);
+  std::size_t got = 0;
+  while (got < g.size_) {  // one read; the loop only resumes after a signal or short read
+    const ssize_t r = ::read(fd, g.buf_.data() + got, g.size_ - got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) break;
+    got += static_cast<std::size_t>(r);
+  }
+  ::close(fd);
+  if (got != g.size_) return Error{path + ": short read"};
+  if (Status s = g.parse(path); !s) return Error{s.error()};
+  return g;
+}
+
+Status Graph::parse(const std::string& name) {
+  const std::uint8_t* p = buf_.data();
+  if (size_ < kHeaderSize)
+    return fail(name, "not a posegraph graph file (only " + std::to_string(size_) + " bytes)");
+  if (std::memcmp(p, kMagic, 7) != 0) return fail(name, "not a posegraph graph file (bad magic)");
+  Reader h(p + 8, kHeaderSize - 8);
+  std::uint32_t version = 0, bom = 0, nsec = 0, reserved = 0;
+  std::uint64_t fsize = 0, crc = 0;
+  h.get(version), h.get(bom), h.get(fsize), h.get(nsec), h.get(reserved), h.get(crc);
+  if (p[7] != kMagic[7] || version != kGraphVersion)
+    return fail(name, "graph file version " + std::to_string(version) + ", this program reads version " +
+                          std::to_string(kGraphVersion) + "; rebuild it with `posegraph build`");
+  if (bom != kByteOrderMark) return fail(name, "byte-order mark is wrong (file is not little-endian?)");
+  if (fsize != size_)
+    return fail(name, "truncated or extended: header says " + std::to_string(fsize) + " bytes, file has " +
+                          std::to_string(size_));
+  if (crc32(p + kHeaderSize, size_ - kHeaderSize) != crc) return fail(name, "checksum mismatch (corrupt file)");
+  if (nsec != kSectionCount) return fail(name, "unexpected section count " + std::to_string(nsec));
+
+  struct Sec {
+    std::uint64_t off = 0, size = 0;
+  };
+  std::array<Sec, kSectionCount + 1> secs{};
+  Reader t(p + kHeaderSize, size_ - kHeaderSize);
+  for (std::uint32_t i = 0; i < nsec; ++i) {
+    std::uint32_t id = 0, res = 0;
+    Sec s;
+    if (!t.get(id) || !t.get(res) || !t.get(s.off) || !t.get(s.size)) return fail(name, "section table truncated");
+    if (id == 0 || id > kSectionCount) return fail(name, "unknown section id " + std::to_string(id));
+    if (s.off % kAlign || s.off > size_ || s.size > size_ - s.off)
+      return fail(name, std::string("section ") + section_name(id) + " lies outside the file");
+    secs[id] = s;
+  }
+  // Sections lie inside the mapped file (checked above), so their sizes fit size_t on 32 bits.
+  auto sec = [&](std::uint32_t id) {
+    return Reader(p + secs[id].off, static_cast<std::size_t>(secs[id].size));
+  };
+
+  std::uint32_t n = 0, ch = 0, nj = 0, cw = 0, chh = 0, stride = 0, coarse_n = 0;
+  {
+    Reader r = sec(kMeta);
+    bool ok = r.get(meta_.scale) && r.get(meta_.fps) && r.get(meta_.node_threshold) &&
+              r.get(meta_.edge_threshold) && r.get(meta_.tpose_node) && r.get(meta_.source_frames) &&
+              r.get(meta_.source_clips) && r.get(n) && r.get(ch) && r.get(nj) && r.get(cw) && r.get(chh) &&
+              r.get(stride) && r.get(coarse_n);
+    if (!ok) return fail(name, "META section truncated");
+  }
+  if (n == 0 || n > (1u << 24)) return fail(name, "node count " + std::to_string(n) + " out of range");
+  if (nj == 0 || nj > 4096 || ch > 6 * nj) return fail(name, "skeleton size out of range");
+  if (cw == 0 || chh == 0 || cw % kCoarseBlock || chh % kCoarseBlock || cw * chh > (1u << 20))
+    return fail(name, "canonical size " + std::to_string(cw) + "x" + std::to_string(chh) + " invalid");
+  if (stride < cw * chh || coarse_n != cw * chh / (kCoarseBlock * kCoarseBlock))
+    return fail(name, "image stride or coarse size inconsistent");
+  if (meta_.tpose_node >= n) return fail(name, "T-pose node out of range");
+  canon_ = {static_cast<int>(cw), static_cast<int>(chh)};
+  n_ = static_cast<int>(n), stride_ = static_cast<int>(stride), coarse_n_ = static_cast<int>(coarse_n);
+
+  {
+    Reader r = sec(kSkeleton);
+    std::uint32_t count = 0;
+    if (!r.get(count) || count != nj) return fail(name, "SKELETON joint count disagrees with META");
+    skel_ = Skeleton{};
+    int first = 0;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      Joint jt;
+      std::uint32_t len = 0, nch = 0;
+      std::int32_t parent = 0;
+      if (!r.get(len) || len > 1024 || !r.bytes(jt.name, len) || !r.get(parent) || !r.get(jt.offset.x) ||
+          !r.get(jt.offset.y) || !r.get(jt.offset.z) || !r.get(nch) || nch > 6)
+        return fail(name, "SKELETON section truncated or invalid at joint " + std::to_string(i));
+      if (parent >= static_cast<std::int32_t>(i) || parent < -1 || (i == 0) != (parent == -1))
+        return fail(name, "SKELETON joint " + std::to_string(i) + " has an invalid parent");
+      jt.parent = parent;
+      for (std::uint32_t k = 0; k < nch; ++k) {
+        std::uint8_t c = 0;
+        if (!r.get(c) || c > static_cast<std::uint8_t>(Channel::Zrotation))
+          return fail(name, "SKELETON joint " + std::to_string(i) + " has an invalid channel");
+        jt.channels.push_back(static_cast<Channel>(c));
+      }
+      std::uint8_t has_end = 0;
+      if (!r.get(has_end) || !r.get(jt.end_site.x) || !r.get(jt.end_site.y) || !r.get(jt.end_site.z))
+        return fail(name, "SKELETON section truncated");
+      jt.has_end_site = has_end != 0;
+      jt.first_channel = first;
+      first += static_cast<int>(nch);
+      skel_.joints.push_back(std::move(jt));
+    }
+    skel_.channel_count = first;
+    if (static_cast<std::uint32_t>(first) != ch) return fail(name, "SKELETON channel count disagrees with META");
+  }
+  {
+    Reader r = sec(kCamera);
+    std::int32_t w = 0, hh = 0;
+    bool ok = r.get(w) && r.get(hh) && r.get(cam_.fov_y_deg);
+    for (Vec3* v : {&cam_.position, &cam_.look_at, &cam_.up}) ok = ok && r.get(v->x) && r.get(v->y) && r.get(v->z);
+    if (!ok || w < 16 || hh < 16 || w > 8192 || hh > 8192 || !(cam_.fov_y_deg > 0 && cam_.fov_y_deg < 180))
+      return fail(name, "CAMERA section invalid");
+    cam_.width = w, cam_.height = hh;
+  }
+  auto need = [&](std::uint32_t id, std::uint64_t bytes) -> Status {
+    if (secs[id].size != bytes)
+      return fail(name, std::string("section ") + section_name(id) + " has " + std::to_string(secs[id].size) +
+                            " bytes, expected " + std::to_string(bytes));
+    return {};
+  };
+  const std::uint64_t N = n;
+  if (Status s = need(kChannels, N * ch * 4); !s) return s;
+  if (Status s = need(kPositions, N * nj * 12); !s) return s;
+  if (Status s = need(kImages, N * stride); !s) return s;
+  if (Status s = need(kStats, N * sizeof(NodeStats)); !s) return s;
+  if (Status s = need(kCoarse, N * coarse_n * 2); !s) return s;
+  if (Status s = need(kAdjOffsets, (N + 1) * 4); !s) return s;
+  channels_ = reinterpret_cast<const float*>(p + secs[kChannels].off);
+  positions_ = reinterpret_cast<const float*>(p + secs[kPositions].off);
+  images_ = p + secs[kImages].off;
+  stats_ = reinterpret_cast<const NodeStats*>(p + secs[kStats].off);
+  coarse_ = reinterpret_cast<const std::uint16_t*>(p + secs[kCoarse].off);
+  adj_off_ = {reinterpret_cast<const std::uint32_t*>(p + secs[kAdjOffsets].off),
+              static_cast<std::size_t>(N + 1)};
+  if (adj_off_[0] != 0) return fail(name, "adjacency offsets do not start at 0");
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (adj_off_[i + 1] < adj_off_[i]) return fail(name, "adjacency offsets decrease at node " + std::to_string(i));
+  if (Status s = need(kAdj, std::uint64_t{adj_off_[n]} * 4); !s) return s;
+  adj_ = {reinterpret_cast<const std::uint32_t*>(p + secs[kAdj].off), adj_off_[n]};
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (std::uint32_t k = adj_off_[i]; k < adj_off_[i + 1]; ++k)
+      if (adj_[k] >= n || adj_[k] == i)
+        return fail(name, "edge list of node " + std::to_string(i) + " names an invalid node");
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (std::uint32_t c = 0; c < ch; ++c)
+      if (!std::isfinite(channels_[std::size_t{i} * ch + c]))
+        return fail(name, "node " + std::to_string(i) + " has a non-finite channel value");
+  return {};
+}
+
+Status Graph::save(const std::string& path) const {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return Error{tmp + ": cannot create: " + std::strerror(errno)};
+  std::size_t done = 0;
+  while (done < size_) {
+    const ssize_t w = ::write(fd, buf_.data() + done, size_ - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      const std::string err = std::strerror(errno);
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      return Error{tmp + ": write failed: " + err};
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    return Error{tmp + ": cannot flush: " + err};
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    return Error{path + ": cannot rename into place: " + err};
+  }
+  return {};
+}
+
+std::size_t Graph::bytes_per_node() const { return n_ ? size_ / static_cast<std::size_t>(n_) : 0; }
+
+}  // namespace posegraph

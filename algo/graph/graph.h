@@ -1,0 +1,121 @@
+#pragma once
+// The posture graph as it lives in a graph file: one contiguous little-endian buffer, loaded
+// with a single read and used in place (structure-of-arrays, 64-byte aligned sections, so the
+// matcher streams node images and statistics without any per-frame decoding).
+//
+// File layout (version 1, all integers little-endian, see docs/graph-format.md):
+//   header (64 bytes): magic "PSGRAPH1", u32 version, u32 byte-order mark 0x01020304,
+//     u64 file size, u32 section count, u32 reserved, u64 CRC-32 of bytes [64, size),
+//     then 24 reserved bytes
+//   section table: per section {u32 id, u32 reserved, u64 offset, u64 size}
+//   sections: META, SKELETON, CAMERA, CHANNELS (N x C float32), POSITIONS (N x J x 3 float32),
+//     IMAGES (N x stride uint8), STATS (N x NodeStats), COARSE (N x coarse uint16),
+//     ADJ_OFFSETS ((N + 1) x uint32), ADJ ((2 E) x uint32)
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "algo/mocap/bvh.h"
+#include "algo/vision/camera_model.h"
+#include "algo/vision/encode.h"
+#include "algo/core/result.h"
+#include "algo/core/units.h"
+#include "algo/graph/node_stats.h"
+
+namespace posegraph {
+
+inline constexpr std::uint32_t kGraphVersion = 1;
+struct GraphMeta {
+  double scale = kCmuMetresPerUnit;  // metres per BVH unit of the skeleton
+  double fps = 30;          // rate the postures were sampled at
+  double node_threshold = 0;
+  double edge_threshold = 0;
+  std::uint32_t tpose_node = 0;
+  std::uint32_t source_frames = 0;  // postures before thinning
+  std::uint32_t source_clips = 0;
+};
+
+class Graph {
+ public:
+  Graph() = default;
+  // Loads and validates (size, magic, version, byte order, checksum, section bounds, every
+  // count and index). Errors name the file and what is wrong.
+  static Result<Graph> load(const std::string& path);
+  static Result<Graph> from_bytes(std::vector<std::uint8_t> bytes, const std::string& name);
+  // Atomic: writes PATH.tmp, fsyncs, renames.
+  Status save(const std::string& path) const;
+  std::span<const std::uint8_t> bytes() const { return {buf_.data(), size_}; }
+
+  int node_count() const { return n_; }
+  int edge_count() const { return static_cast<int>(adj_.size() / 2); }
+  const Skeleton& skeleton() const { return skel_; }
+  const CameraModel& camera() const { return cam_; }
+  const GraphMeta& meta() const { return meta_; }
+  CanonicalSize canonical() const { return canon_; }
+  int image_stride() const { return stride_; }    // bytes between node images (>= pixels)
+  int coarse_count() const { return coarse_n_; }  // coarse blocks per image
+
+  std::span<const float> channels(int node) const {
+    return {channels_ + static_cast<std::size_t>(node) * skel_.channel_count,
+            static_cast<std::size_t>(skel_.channel_count)};
+  }
+  // Hips-relative joint positions in metres (the posture vector), 3 per joint.
+  std::span<const float> positions(int node) const {
+    const std::size_t d = 3 * skel_.joints.size();
+    return {positions_ + node * d, d};
+  }
+  const std::uint8_t* image(int node) const {
+    return images_ + static_cast<std::size_t>(node) * stride_;
+  }
+  const NodeStats& stats(int node) const { return stats_[node]; }
+  const std::uint16_t* coarse(int node) const {
+    return coarse_ + static_cast<std::size_t>(node) * coarse_n_;
+  }
+  std::span<const std::uint32_t> neighbours(int node) const {
+    return {adj_.data() + adj_off_[node], adj_off_[node + 1] - adj_off_[node]};
+  }
+  std::span<const std::uint32_t> adjacency_offsets() const { return adj_off_; }
+  std::span<const std::uint32_t> adjacency() const { return adj_; }
+  std::size_t bytes_per_node() const;  // file bytes divided by nodes
+
+ private:
+  struct AlignedBuffer {
+    std::vector<std::uint64_t> words;  // 8-byte aligned storage
+    std::uint8_t* data() { return reinterpret_cast<std::uint8_t*>(words.data()); }
+    const std::uint8_t* data() const { return reinterpret_cast<const std::uint8_t*>(words.data()); }
+  };
+  Status parse(const std::string& name);
+
+  AlignedBuffer buf_;
+  std::size_t size_ = 0;
+  int n_ = 0, stride_ = 0, coarse_n_ = 0;
+  Skeleton skel_;
+  CameraModel cam_;
+  GraphMeta meta_;
+  CanonicalSize canon_;
+  const float* channels_ = nullptr;
+  const float* positions_ = nullptr;
+  const std::uint8_t* images_ = nullptr;
+  const NodeStats* stats_ = nullptr;
+  const std::uint16_t* coarse_ = nullptr;
+  std::span<const std::uint32_t> adj_off_, adj_;
+};
+
+// Everything needed to write a graph file, in node order.
+struct GraphContents {
+  Skeleton skeleton;
+  CameraModel camera;
+  GraphMeta meta;
+  CanonicalSize canonical;
+  std::vector<float> channels;               // N x C
+  std::vector<float> positions;              // N x J x 3
+  std::vector<std::uint8_t> images;          // N x pixels (quantised distance images)
+  std::vector<std::vector<std::uint32_t>> adjacency;
+};
+
+// Computes the statistics and serialises. Fails on inconsistent sizes.
+Result<Graph> make_graph(const GraphContents& c);
+
+}  // namespace posegraph

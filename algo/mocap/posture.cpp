@@ -1,0 +1,122 @@
+#include "algo/mocap/posture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace posegraph {
+
+void posture_vector(const Skeleton& skel, std::span<const double> frame, double scale,
+                    std::span<Vec3> scratch, std::span<float> out) {
+  forward_kinematics(skel, frame, scale, scratch);
+  const Vec3 root = scratch[0];
+  for (std::size_t j = 0; j < skel.joints.size(); ++j) {
+    const Vec3 p = scratch[j] - root;
+    out[3 * j + 0] = static_cast<float>(p.x);
+    out[3 * j + 1] = static_cast<float>(p.y);
+    out[3 * j + 2] = static_cast<float>(p.z);
+  }
+}
+
+Status add_clip(PostureSet& set, const Motion& clip, int clip_index, double fps) {
+  if (set.dims == 0) {
+    set.skeleton = clip.skeleton;
+    set.dims = 3 * static_cast<int>(clip.skeleton.joints.size());
+  } else if (!set.skeleton.same_structure(clip.skeleton)) {
+    return Error{"clip " + std::to_string(clip_index) +
+                 ": skeleton differs from the first clip's (joint names, hierarchy or channels)"};
+  }
+  const double clip_fps = clip.frame_time > 0 ? 1.0 / clip.frame_time : 120.0;
+  const double step = (fps > 0 && fps < clip_fps) ? clip_fps / fps : 1.0;
+  std::vector<Vec3> scratch(set.skeleton.joints.size());
+  std::vector<float> v(static_cast<std::size_t>(set.dims));
+  for (double f = 0; f < clip.frame_count(); f += step) {
+    const int i = static_cast<int>(f);
+    const auto fr = clip.frame(i);
+    posture_vector(set.skeleton, fr, set.scale, scratch, v);
+    set.vectors.insert(set.vectors.end(), v.begin(), v.end());
+    set.channels.insert(set.channels.end(), fr.begin(), fr.end());
+    set.clip.push_back(clip_index);
+    set.frame.push_back(i);
+  }
+  return {};
+}
+
+static float sq_dist(const float* a, const float* b, int n) {
+  float s = 0;
+  for (int i = 0; i < n; ++i) {
+    const float d = a[i] - b[i];
+    s += d * d;
+  }
+  return s;
+}
+
+float posture_distance(std::span<const float> a, std::span<const float> b) {
+  return std::sqrt(sq_dist(a.data(), b.data(), static_cast<int>(a.size())));
+}
+
+std::vector<int> thin_postures(const PostureSet& set, double threshold, int first_key,
+                               const std::function<void(int, int)>& progress) {
+  const int n = set.size();
+  std::vector<int> nodes;
+  if (n == 0) return nodes;
+  std::vector<int> pool(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) pool[static_cast<std::size_t>(i)] = i;
+  const float t2 = static_cast<float>(threshold * threshold);
+  int key = std::clamp(first_key, 0, n - 1);
+  std::size_t live = pool.size();
+  while (live > 0) {
+    const float* kv = set.vec(key).data();
+    // Steps 2-4: drop the key and every posture within the threshold, compacting the pool;
+    // step 5: remember the closest survivor. Ties go to the earlier posture (deterministic).
+    std::size_t w = 0;
+    int next = -1;
+    float best = std::numeric_limits<float>::infinity();
+    for (std::size_t r = 0; r < live; ++r) {
+      const int p = pool[r];
+      if (p == key) continue;
+      const float d = sq_dist(kv, set.vec(p).data(), set.dims);
+      if (d <= t2) continue;
+      pool[w++] = p;
+      if (d < best || (d == best && p < next)) best = d, next = p;
+    }
+    live = w;
+    nodes.push_back(key);
+    if (progress) progress(n - static_cast<int>(live), n);
+    key = next;
+  }
+  return nodes;
+}
+
+std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
+                                                        std::span<const int> nodes,
+                                                        double threshold) {
+  const std::size_t m = nodes.size();
+  std::vector<std::vector<std::uint32_t>> adj(m);
+  const float t2 = static_cast<float>(threshold * threshold);
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = i + 1; j < m; ++j)
+      if (sq_dist(set.vec(nodes[i]).data(), set.vec(nodes[j]).data(), set.dims) <= t2) {
+        adj[i].push_back(static_cast<std::uint32_t>(j));
+        adj[j].push_back(static_cast<std::uint32_t>(i));
+      }
+  for (auto& a : adj) std::sort(a.begin(), a.end());
+  return adj;
+}
+
+int find_tpose(const PostureSet& set) {
+  if (set.size() == 0) return -1;
+  std::vector<double> zero(static_cast<std::size_t>(set.skeleton.channel_count), 0.0);
+  std::vector<Vec3> scratch(set.skeleton.joints.size());
+  std::vector<float> t(static_cast<std::size_t>(set.dims));
+  posture_vector(set.skeleton, zero, set.scale, scratch, t);
+  int best = 0;
+  float bd = std::numeric_limits<float>::infinity();
+  for (int i = 0; i < set.size(); ++i) {
+    const float d = sq_dist(t.data(), set.vec(i).data(), set.dims);
+    if (d < bd) bd = d, best = i;
+  }
+  return best;
+}
+
+}  // namespace posegraph

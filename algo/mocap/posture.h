@@ -1,0 +1,64 @@
+#pragma once
+// Posture vectors, the paper's thinning procedure and the threshold edges (METHOD.md §1).
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "algo/mocap/bvh.h"
+#include "algo/core/units.h"
+
+namespace posegraph {
+
+// Posture vectors of many frames, all computed on one reference skeleton so that postures of
+// different subjects compare by pose, not by bone length. A posture vector is the 3-D position
+// of every joint in metres relative to the root (hips) joint; the root's rotation is kept, so
+// the vector says which way the body faces (a fixed camera sees that), only the root's
+// translation is removed.
+struct PostureSet {
+  Skeleton skeleton;             // the reference skeleton (the first clip's)
+  double scale = kCmuMetresPerUnit;       // metres per BVH unit
+  int dims = 0;                  // 3 * joints
+  std::vector<float> vectors;    // size() x dims
+  std::vector<double> channels;  // size() x skeleton.channel_count: the frame's BVH values
+  std::vector<std::int32_t> clip, frame;  // where each posture came from
+
+  int size() const { return dims ? static_cast<int>(vectors.size()) / dims : 0; }
+  std::span<const float> vec(int i) const {
+    return {vectors.data() + static_cast<std::size_t>(i) * dims, static_cast<std::size_t>(dims)};
+  }
+  std::span<const double> chan(int i) const {
+    const auto c = static_cast<std::size_t>(skeleton.channel_count);
+    return {channels.data() + i * c, c};
+  }
+};
+
+// Hips-relative joint positions (metres) of one frame on `skel`: out has 3 * joints floats.
+// `scratch` must hold skel.joints.size() entries.
+void posture_vector(const Skeleton& skel, std::span<const double> frame, double scale,
+                    std::span<Vec3> scratch, std::span<float> out);
+
+// Adds the clip's frames, subsampled from the clip's rate to `fps` (<= 0: every frame).
+// The clip must have the reference skeleton's structure; the first clip added sets it.
+Status add_clip(PostureSet& set, const Motion& clip, int clip_index, double fps);
+
+float posture_distance(std::span<const float> a, std::span<const float> b);
+
+// Thinning exactly as METHOD.md §1: the first key is `first_key`; every posture within
+// `threshold` (dissimilarity <= threshold) of the key is deleted; the key becomes a node; the
+// remaining posture closest to the key becomes the next key; until the pool is empty.
+// Returns the chosen posture indices in node order.
+std::vector<int> thin_postures(const PostureSet& set, double threshold, int first_key,
+                               const std::function<void(int done, int total)>& progress = {});
+
+// Undirected edges between nodes whose postures are within `threshold`; returned as sorted
+// adjacency lists (no self loops).
+std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
+                                                        std::span<const int> nodes,
+                                                        double threshold);
+
+// The posture closest to the skeleton's zero-rotation pose (the T-pose in CMU data).
+int find_tpose(const PostureSet& set);
+
+}  // namespace posegraph

@@ -1,0 +1,108 @@
+#include "algo/offline/build.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "algo/mocap/posture.h"
+#include "algo/offline/clip_renderer.h"
+#include "algo/offline/render.h"
+#include "algo/vision/segment.h"
+
+namespace posegraph {
+
+Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam, const BuildOptions& opt,
+                          const Progress& progress, BuildReport* report, std::vector<float>* float_images) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (clips.empty()) return Error{"no clips to build from"};
+  PostureSet set;
+  set.scale = opt.scale;
+  for (std::size_t i = 0; i < clips.size(); ++i)
+    if (Status s = add_clip(set, clips[i], static_cast<int>(i), opt.fps); !s) return Error{s.error()};
+  if (set.size() == 0) return Error{"the clips hold no frames"};
+
+  const int tpose = find_tpose(set);
+  const std::vector<int> nodes = thin_postures(set, opt.node_threshold, tpose, [&](int d, int t) {
+    if (progress) progress("thinning", d, t);
+  });
+  if (progress) progress("edges", 0, 1);
+  auto adj = threshold_edges(set, nodes, opt.edge_threshold);
+  if (progress) progress("edges", 1, 1);
+
+  GraphContents c;
+  c.skeleton = set.skeleton;
+  c.camera = cam;
+  c.canonical = opt.canonical;
+  c.meta.scale = opt.scale;
+  c.meta.fps = opt.fps;
+  c.meta.node_threshold = opt.node_threshold;
+  c.meta.edge_threshold = opt.edge_threshold;
+  c.meta.tpose_node = 0;  // thinning starts at the T-pose, so it is node 0
+  c.meta.source_frames = static_cast<std::uint32_t>(set.size());
+  c.meta.source_clips = static_cast<std::uint32_t>(clips.size());
+  const std::size_t n = nodes.size(), ch = static_cast<std::size_t>(set.skeleton.channel_count);
+  const std::size_t px = static_cast<std::size_t>(opt.canonical.pixels());
+  c.channels.resize(n * ch);
+  c.positions.resize(n * static_cast<std::size_t>(set.dims));
+  c.images.resize(n * px);
+  c.adjacency = std::move(adj);
+  std::vector<float> fimg(n * px);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto chan = set.chan(nodes[i]);
+    for (std::size_t k = 0; k < ch; ++k) c.channels[i * ch + k] = static_cast<float>(chan[k]);
+    const auto v = set.vec(nodes[i]);
+    std::copy(v.begin(), v.end(), c.positions.begin() + static_cast<std::ptrdiff_t>(i * set.dims));
+  }
+
+  // Render and encode one silhouette per node, in parallel (each worker owns its scratch).
+  const BodyModel model(set.skeleton);
+  const int threads = opt.threads > 0 ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
+  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<bool> failed{false};
+  auto worker = [&] {
+    SilhouetteRenderer renderer(model, cam);
+    SilhouetteEncoder enc(opt.canonical, cam.width, cam.height);
+    Image8 mask(cam.width, cam.height, 1);
+    std::vector<Vec3> pts(2 * set.skeleton.joints.size());
+    std::vector<double> frame(ch);
+    for (std::size_t i; (i = next++) < n;) {
+      for (std::size_t k = 0; k < ch; ++k) frame[k] = c.channels[i * ch + k];
+      pose_points(set.skeleton, frame, opt.scale, pts);
+      renderer.render(pts, mask);
+      const Rect box = mask_bounds(mask);
+      if (!enc.encode(mask, box, {fimg.data() + i * px, px}, {c.images.data() + i * px, px})) failed = true;
+      ++done;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  {
+    // The calling thread works too and reports progress between nodes.
+    std::thread self(worker);
+    while (done < n) {
+      if (progress) progress("rendering", static_cast<int>(done.load()), static_cast<int>(n));
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    self.join();
+  }
+  for (auto& t : pool) t.join();
+  if (progress) progress("rendering", static_cast<int>(n), static_cast<int>(n));
+  if (failed) return Error{"a node's silhouette fell outside the camera image; check the camera file"};
+
+  Result<Graph> g = make_graph(c);
+  if (!g) return g;
+  if (float_images) *float_images = std::move(fimg);
+  if (report) {
+    report->clips = static_cast<int>(clips.size());
+    report->frames = set.size();
+    report->nodes = g->node_count();
+    report->edges = g->edge_count();
+    report->mean_degree = 2.0 * g->edge_count() / g->node_count();
+    report->bytes = g->bytes().size();
+    report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return g;
+}
+
+}  // namespace posegraph

@@ -1,0 +1,41 @@
+#pragma once
+// The offline graph builder: motion capture clips -> posture vectors -> thinning -> edges ->
+// one rendered, encoded silhouette per node -> a graph file.
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "algo/core/result.h"
+#include "algo/core/units.h"
+#include "algo/graph/graph.h"
+#include "algo/mocap/bvh.h"
+#include "algo/vision/camera_model.h"
+#include "algo/vision/encode.h"
+
+namespace posegraph {
+
+struct BuildOptions {
+  double scale = kCmuMetresPerUnit;
+  double fps = 30;              // postures are sampled at this rate (<= 0: every frame)
+  double node_threshold = 0.55;  // metres, over the whole posture vector (~1,400 nodes from CMU)
+  double edge_threshold = 1.2;
+  CanonicalSize canonical{32, 48};
+  int threads = 0;  // 0: hardware concurrency
+};
+
+struct BuildReport {
+  int clips = 0, frames = 0, nodes = 0, edges = 0;
+  double mean_degree = 0, seconds = 0;
+  std::size_t bytes = 0;
+};
+
+using Progress = std::function<void(const char* stage, int done, int total)>;
+
+// Posture vectors -> thinning -> edges -> one rendered, encoded silhouette per node -> graph.
+// `float_images` (optional) receives the nodes' unquantised canonical images (N x pixels).
+Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam, const BuildOptions& opt,
+                          const Progress& progress = {}, BuildReport* report = nullptr,
+                          std::vector<float>* float_images = nullptr);
+
+}  // namespace posegraph

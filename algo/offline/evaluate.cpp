@@ -1,0 +1,127 @@
+#include "algo/offline/evaluate.h"
+
+#include "algo/mocap/joints.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace posegraph {
+
+namespace {
+
+// Hips-relative positions (metres) of the major joints for one set of channel values.
+void major_positions(const Skeleton& skel, std::span<const double> frame, double scale, const std::vector<int>& major,
+                     std::vector<Vec3>& scratch, Vec3* out) {
+  forward_kinematics(skel, frame, scale, scratch);
+  for (std::size_t k = 0; k < major.size(); ++k) out[k] = major[k] >= 0 ? scratch[major[k]] - scratch[0] : Vec3{};
+}
+
+double mpjpe(const Vec3* a, const Vec3* b, std::size_t m) {
+  double s = 0;
+  for (std::size_t k = 0; k < m; ++k) s += norm(a[k] - b[k]);
+  return s / static_cast<double>(m);
+}
+
+}  // namespace
+
+Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::string& name, const EvalOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!g.skeleton().same_structure(clip.skeleton))
+    return Error{name + ": skeleton differs from the graph's (joint names, hierarchy or channels)"};
+  const Skeleton& skel = clip.skeleton;
+  const double scale = g.meta().scale;
+  const std::vector<int> major = major_joints(skel);
+  const std::size_t m = major.size();
+  const std::size_t ch = static_cast<std::size_t>(skel.channel_count);
+
+  // Frames at the evaluation rate.
+  std::vector<int> frames;
+  const double clip_fps = clip.frame_time > 0 ? 1.0 / clip.frame_time : 120.0;
+  const double step = (opt.fps > 0 && opt.fps < clip_fps) ? clip_fps / opt.fps : 1.0;
+  for (double f = 0; f < clip.frame_count(); f += step) frames.push_back(static_cast<int>(f));
+  const std::size_t nf = frames.size();
+  if (nf == 0) return Error{name + ": no frames"};
+
+  // Truth, and every node's rotations applied to this clip's skeleton.
+  std::vector<Vec3> scratch(skel.joints.size());
+  std::vector<Vec3> truth(nf * m), nodes(static_cast<std::size_t>(g.node_count()) * m);
+  std::vector<double> buf(ch);
+  for (std::size_t i = 0; i < nf; ++i) major_positions(skel, clip.frame(frames[i]), scale, major, scratch, &truth[i * m]);
+  for (int v = 0; v < g.node_count(); ++v) {
+    const auto c = g.channels(v);
+    std::copy(c.begin(), c.end(), buf.begin());
+    major_positions(skel, buf, scale, major, scratch, &nodes[static_cast<std::size_t>(v) * m]);
+  }
+
+  // Render, segment and encode every frame once; the trackers then share the encoded images.
+  const CameraModel& cam = opt.camera ? *opt.camera : g.camera();
+  if (cam.width != g.camera().width || cam.height != g.camera().height)
+    return Error{name + ": the camera's image size differs from the graph's"};
+  ClipRenderer renderer(skel, cam, scale);
+  Segmenter seg(cam.width, cam.height, opt.segment);
+  SilhouetteEncoder enc(g.canonical(), cam.width, cam.height);
+  Silhouette sil;
+  sil.mask = Image8(cam.width, cam.height, 1);
+  const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
+  std::vector<std::uint8_t> q(nf * px);
+  std::vector<char> person(nf);
+  std::vector<float> f(px);
+  ClipEval r;
+  r.name = name;
+  r.frames = static_cast<int>(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen);
+    person[i] = seg.segment(bgr.view_bgr(), sil) && enc.encode(sil.mask, sil.box, f, {q.data() + i * px, px});
+    r.no_person += person[i] ? 0 : 1;
+  }
+
+  auto run = [&](const TrackerOptions& to, std::vector<std::uint32_t>& out_nodes) {
+    Tracker t(g, to);
+    out_nodes.assign(nf, 0);
+    TrackOutput o;
+    for (std::size_t i = 0; i < nf; ++i) {
+      const std::span<const std::uint8_t> in =
+          person[i] ? std::span<const std::uint8_t>(q.data() + i * px, px) : std::span<const std::uint8_t>();
+      if (t.push(in, o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
+    }
+    while (t.flush(o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
+    double s = 0;
+    for (std::size_t i = 0; i < nf; ++i) s += mpjpe(&nodes[out_nodes[i] * m], &truth[i * m], m);
+    return 1000.0 * s / static_cast<double>(nf);
+  };
+  std::vector<std::uint32_t> path_nodes, other;
+  r.path_mm = run(opt.tracker, path_nodes);
+  TrackerOptions greedy = opt.tracker;
+  greedy.lag = 0;
+  r.greedy_mm = run(greedy, other);
+  TrackerOptions global = opt.tracker;
+  global.mode = TrackMode::Global;
+  r.global_mm = run(global, other);
+  if (opt.compare_full && opt.tracker.mode == TrackMode::Trimmed) {
+    TrackerOptions full = opt.tracker;
+    full.mode = TrackMode::Full;
+    r.full_mm = run(full, other);
+    for (std::size_t i = 0; i < nf; ++i) r.trimmed_differs += other[i] != path_nodes[i];
+  }
+
+  // Oracle and best single node.
+  double oracle = 0;
+  std::vector<double> per_node(static_cast<std::size_t>(g.node_count()), 0.0);
+  for (std::size_t i = 0; i < nf; ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int v = 0; v < g.node_count(); ++v) {
+      const double e = mpjpe(&nodes[static_cast<std::size_t>(v) * m], &truth[i * m], m);
+      best = std::min(best, e);
+      per_node[static_cast<std::size_t>(v)] += e;
+    }
+    oracle += best;
+  }
+  r.oracle_mm = 1000.0 * oracle / static_cast<double>(nf);
+  r.single_mm = 1000.0 * *std::min_element(per_node.begin(), per_node.end()) / static_cast<double>(nf);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace posegraph

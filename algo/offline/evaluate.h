@@ -1,0 +1,42 @@
+#pragma once
+// Accuracy on motion capture with known truth: render a clip through the camera, track it, and
+// compare joint positions (MPJPE) against the clip itself.
+#include <string>
+#include <vector>
+
+#include "algo/mocap/joints.h"
+#include "algo/offline/build.h"
+#include "algo/offline/clip_renderer.h"
+#include "algo/track/frame_pipeline.h"
+
+namespace posegraph {
+
+struct EvalOptions {
+  double fps = 30;  // the clip is rendered at this rate
+  GreenScreenOptions screen;
+  SegmentOptions segment;
+  TrackerOptions tracker;  // the path-selection tracker evaluated (mode and lag)
+  bool compare_full = true;  // also run TrackMode::Full to count trimmed-vs-full differences
+  const CameraModel* camera = nullptr;  // render through this camera (default: the graph's)
+};
+
+struct ClipEval {
+  std::string name;
+  int frames = 0;
+  int no_person = 0;           // frames the segmentation found no one in
+  double path_mm = 0;          // the tracker of EvalOptions::tracker
+  double greedy_mm = 0;        // same, lag 0
+  double global_mm = 0;        // per-frame global search (no graph)
+  double oracle_mm = 0;        // nearest node to the truth per frame: the floor on this graph
+  double single_mm = 0;        // best single node held for the whole clip
+  double full_mm = 0;          // TrackMode::Full with the same lag (if compare_full)
+  int trimmed_differs = 0;     // frames where Trimmed and Full committed different nodes
+  double seconds = 0;
+};
+
+// The clip must have the graph skeleton's structure (its own bone lengths are used for truth
+// and for applying the tracked rotations).
+Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::string& name,
+                               const EvalOptions& opt);
+
+}  // namespace posegraph

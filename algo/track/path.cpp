@@ -1,0 +1,152 @@
+#include "algo/track/path.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace posegraph {
+
+namespace {
+constexpr std::int64_t kUnreachable = std::numeric_limits<std::int64_t>::min();
+}
+
+AdjacencyView adjacency_of(const Graph& g) { return {g.adjacency_offsets(), g.adjacency()}; }
+
+PathSelector::PathSelector(int node_count, int max_frames, int max_states)
+    : n_(node_count),
+      max_frames_(max_frames),
+      max_states_(max_states),
+      f_(static_cast<std::size_t>(max_frames) * max_states),
+      back_(static_cast<std::size_t>(max_frames) * max_states),
+      slot_(static_cast<std::size_t>(node_count), -1) {}
+
+PathResult PathSelector::best_path(const AdjacencyView& g, int start,
+                                   std::span<const std::span<const Scored>> frames,
+                                   std::span<std::uint32_t> path_out) noexcept {
+  PathResult res;
+  const int nf = static_cast<int>(frames.size());
+  if (nf == 0 || nf > max_frames_) return res;
+  for (int k = 0; k < nf; ++k)
+    if (frames[k].empty() || static_cast<int>(frames[k].size()) > max_states_) return res;
+
+  auto F = [&](int k) { return f_.data() + static_cast<std::size_t>(k) * max_states_; };
+  auto B = [&](int k) { return back_.data() + static_cast<std::size_t>(k) * max_states_; };
+
+  // Frame 0: reachable when in the closed neighbourhood of start.
+  {
+    const auto st = frames[0];
+    std::int64_t* f = F(0);
+    std::int32_t* b = B(0);
+    bool any = false;
+    if (start >= 0 && start < n_) {
+      slot_[static_cast<std::size_t>(start)] = 0;  // mark start and its neighbours
+      for (std::uint32_t u : g.neighbours(start)) slot_[u] = 0;
+    }
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      const bool reach = start < 0 || (start < n_ && slot_[st[i].node] == 0);
+      f[i] = reach ? st[i].score : kUnreachable;
+      b[i] = -1;
+      any = any || reach;
+    }
+    if (start >= 0 && start < n_) {
+      slot_[static_cast<std::size_t>(start)] = -1;
+      for (std::uint32_t u : g.neighbours(start)) slot_[u] = -1;
+    }
+    if (!any) {
+      for (std::size_t i = 0; i < st.size(); ++i) f[i] = st[i].score;
+      ++res.restarts;
+    }
+  }
+  for (int k = 1; k < nf; ++k) {
+    const auto prev = frames[k - 1];
+    const auto cur = frames[k];
+    const std::int64_t* fp = F(k - 1);
+    std::int64_t* f = F(k);
+    std::int32_t* b = B(k);
+    for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = static_cast<std::int32_t>(i);
+    bool any = false;
+    for (std::size_t i = 0; i < cur.size(); ++i) {
+      const std::uint32_t v = cur[i].node;
+      std::int64_t best = kUnreachable;
+      std::int32_t arg = -1;
+      std::uint32_t arg_node = 0;
+      // Staying first: it wins ties.
+      if (const std::int32_t s = slot_[v]; s >= 0 && fp[s] != kUnreachable) best = fp[s], arg = s, arg_node = v;
+      for (std::uint32_t u : g.neighbours(static_cast<int>(v))) {
+        const std::int32_t s = slot_[u];
+        if (s < 0 || fp[s] == kUnreachable) continue;
+        if (fp[s] > best || (fp[s] == best && arg_node != v && u < arg_node)) best = fp[s], arg = s, arg_node = u;
+      }
+      f[i] = arg >= 0 ? best + cur[i].score : kUnreachable;
+      b[i] = arg;
+      any = any || arg >= 0;
+    }
+    for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = -1;
+    if (!any) {  // nothing reachable: restart here
+      for (std::size_t i = 0; i < cur.size(); ++i) f[i] = cur[i].score, b[i] = -1;
+      ++res.restarts;
+    }
+  }
+  // Best end state (ties: lower node id), then backtrack.
+  const auto last = frames[nf - 1];
+  const std::int64_t* fl = F(nf - 1);
+  int best_i = -1;
+  for (std::size_t i = 0; i < last.size(); ++i) {
+    if (fl[i] == kUnreachable) continue;
+    if (best_i < 0 || fl[i] > fl[best_i] || (fl[i] == fl[best_i] && last[i].node < last[static_cast<std::size_t>(best_i)].node))
+      best_i = static_cast<int>(i);
+  }
+  last_ = {fl, last.size()};
+  if (best_i < 0) return res;
+  res.total = fl[best_i];
+  int s = best_i;
+  for (int k = nf - 1; k >= 0; --k) {
+    path_out[static_cast<std::size_t>(k)] = frames[k][static_cast<std::size_t>(s)].node;
+    const int p = B(k)[s];
+    if (k > 0 && p < 0) {
+      // A restart at frame k: earlier frames take their own best path ending anywhere.
+      int bi = -1;
+      const std::int64_t* fpk = F(k - 1);
+      for (std::size_t i = 0; i < frames[k - 1].size(); ++i)
+        if (fpk[i] != kUnreachable && (bi < 0 || fpk[i] > fpk[bi])) bi = static_cast<int>(i);
+      s = bi < 0 ? 0 : bi;
+    } else {
+      s = p;
+    }
+  }
+  res.valid = true;
+  return res;
+}
+
+namespace {
+// v is u itself or one of its neighbours (u < 0: anything goes).
+bool in_closed_neighbourhood(const AdjacencyView& g, int u, int v) {
+  if (u < 0 || u == v) return true;
+  for (std::uint32_t w : g.neighbours(u))
+    if (static_cast<int>(w) == v) return true;
+  return false;
+}
+
+void brute(const AdjacencyView& g, std::span<const std::span<const Scored>> frames, int k, int prev,
+           std::int64_t acc, std::int64_t& best) {
+  if (k == static_cast<int>(frames.size())) {
+    best = std::max(best, acc);
+    return;
+  }
+  for (const Scored& s : frames[k]) {
+    const int v = static_cast<int>(s.node);
+    if (in_closed_neighbourhood(g, prev, v)) brute(g, frames, k + 1, v, acc + s.score, best);
+  }
+}
+}  // namespace
+
+std::int64_t brute_force_best_total(const AdjacencyView& g, int start,
+                                    std::span<const std::span<const Scored>> frames) {
+  std::int64_t best = kUnreachable;
+  if (frames.empty()) return best;
+  // The first frame must be in the closed neighbourhood of start: same rule as a step.
+  for (const Scored& s : frames[0])
+    if (in_closed_neighbourhood(g, start, static_cast<int>(s.node))) brute(g, frames, 1, static_cast<int>(s.node), s.score, best);
+  return best;
+}
+
+}  // namespace posegraph

@@ -1,0 +1,58 @@
+#pragma once
+// Path selection (METHOD.md §2): over a window of frames, the path through the graph (staying
+// on a node allowed) whose mean similarity to the frames is highest, computed exactly by
+// dynamic programming over the frames' candidate states.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "algo/match/matcher.h"
+
+namespace posegraph {
+
+struct AdjacencyView {
+  std::span<const std::uint32_t> offsets;  // node_count + 1
+  std::span<const std::uint32_t> adj;
+  int node_count() const { return static_cast<int>(offsets.size()) - 1; }
+  std::span<const std::uint32_t> neighbours(int v) const {
+    return adj.subspan(offsets[v], offsets[v + 1] - offsets[v]);
+  }
+};
+AdjacencyView adjacency_of(const Graph& g);
+
+struct PathResult {
+  std::int64_t total = 0;  // sum of scores along the path (mean = total / frames)
+  int restarts = 0;        // frames where no state was reachable and the path restarted
+  bool valid = false;
+};
+
+// Best path over `frames` (frame k's states: the nodes allowed at k with their scores; each
+// node at most once per frame). The path starts in the closed neighbourhood of `start`
+// (start < 0: anywhere); consecutive nodes are equal or adjacent. If some frame has no state
+// reachable from the previous frame's states (or from start), the path restarts there at the
+// frame's best-scoring reachable-from-nowhere state, and `restarts` counts it.
+// Ties: staying beats moving, then the lower node id. path_out gets one node per frame.
+// Never allocates: scratch is sized by the constructor for `max_frames` frames of up to
+// `max_states` states and the graph's node count.
+class PathSelector {
+ public:
+  PathSelector(int node_count, int max_frames, int max_states);
+  PathResult best_path(const AdjacencyView& g, int start, std::span<const std::span<const Scored>> frames,
+                       std::span<std::uint32_t> path_out) noexcept;
+  // After best_path: the total of the best path ending at each state of the last frame
+  // (parallel to frames.back()); the tracker takes its next hypotheses from these.
+  std::span<const std::int64_t> last_totals() const { return last_; }
+
+ private:
+  int n_, max_frames_, max_states_;
+  std::vector<std::int64_t> f_;      // max_frames x max_states: best total ending at state
+  std::vector<std::int32_t> back_;   // max_frames x max_states: predecessor state index or -1
+  std::vector<std::int32_t> slot_;   // node -> state index in the previous frame, or -1
+  std::span<const std::int64_t> last_;
+};
+
+// Exhaustive search over every path, for tests on small graphs (exponential).
+std::int64_t brute_force_best_total(const AdjacencyView& g, int start,
+                                    std::span<const std::span<const Scored>> frames);
+
+}  // namespace posegraph

@@ -1,0 +1,188 @@
+#include "algo/track/tracker.h"
+
+#include <algorithm>
+
+namespace posegraph {
+
+const char* track_status_name(TrackStatus s) {
+  switch (s) {
+    case TrackStatus::Tracking: return "tracking";
+    case TrackStatus::Lost: return "lost";
+    case TrackStatus::Searching: return "searching";
+    case TrackStatus::NoPerson: return "no_person";
+  }
+  return "?";
+}
+
+Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
+    : g_(g),
+      opt_(opt),
+      adj_(adjacency_of(g)),
+      n_(g.node_count()),
+      lag_(opt.mode == TrackMode::Global ? 0 : std::max(0, opt.lag)),
+      matcher_(g),
+      selector_(g.node_count(), std::max(0, opt.lag) + 1, g.node_count()),
+      ring_(static_cast<std::size_t>(lag_ + 1)),
+      cand_(static_cast<std::size_t>(n_)),
+      seeds_(static_cast<std::size_t>(n_)),
+      frontier_(static_cast<std::size_t>(n_)),
+      next_frontier_(static_cast<std::size_t>(n_)),
+      mark_(static_cast<std::size_t>(n_), 0),
+      views_(static_cast<std::size_t>(lag_ + 1)),
+      path_(static_cast<std::size_t>(lag_ + 1)),
+      ends_(static_cast<std::size_t>(n_)) {
+  for (Slot& s : ring_) s.states.resize(static_cast<std::size_t>(n_));
+  reset(opt.start_node);
+}
+
+void Tracker::reset(int node) noexcept {
+  committed_ = (node >= 0 && node < n_) ? node : static_cast<int>(g_.meta().tpose_node);
+  head_ = filled_ = 0;
+  low_run_ = research_left_ = no_person_run_ = 0;
+  free_start_ = false;
+  seeds_[0] = static_cast<std::uint32_t>(committed_);
+  ends_[0] = {0, static_cast<std::uint32_t>(committed_)};
+  seed_count_ = 1;
+}
+
+// Candidates: the nodes within `hops` edges of the seeds (the previous frame's best path
+// ends, and the committed node). Written to cand_ in ascending node order (deterministic).
+void Tracker::candidates_for_new_frame(bool all) noexcept {
+  cand_count_ = 0;
+  if (all || opt_.mode != TrackMode::Trimmed) {
+    for (int i = 0; i < n_; ++i) cand_[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(i);
+    cand_count_ = n_;
+    return;
+  }
+  if (++stamp_ == 0) std::fill(mark_.begin(), mark_.end(), 0), stamp_ = 1;
+  int nf = 0;
+  auto add = [&](std::uint32_t v) {
+    if (mark_[v] == stamp_) return;
+    mark_[v] = stamp_;
+    cand_[static_cast<std::size_t>(cand_count_++)] = v;
+    frontier_[static_cast<std::size_t>(nf++)] = v;
+  };
+  add(static_cast<std::uint32_t>(committed_));
+  for (int i = 0; i < seed_count_; ++i) add(seeds_[static_cast<std::size_t>(i)]);
+  int begin = 0;
+  for (int h = 0; h < opt_.hops; ++h) {
+    const int end = nf;
+    for (int i = begin; i < end; ++i)
+      for (std::uint32_t u : adj_.neighbours(static_cast<int>(frontier_[static_cast<std::size_t>(i)]))) add(u);
+    begin = end;
+  }
+  std::sort(cand_.begin(), cand_.begin() + cand_count_);
+}
+
+bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept {
+  ++counters_.frames;
+  if (filled_ == lag_ + 1) {  // cannot happen: commit() pops before the window overflows
+    head_ = (head_ + 1) % (lag_ + 1), --filled_;
+  }
+  Slot& s = ring_[static_cast<std::size_t>((head_ + filled_) % (lag_ + 1))];
+  s.frame = next_frame_++;
+  s.person = !q.empty();
+  s.searching = research_left_ > 0;
+  if (s.person && no_person_run_ >= opt_.lost_frames && opt_.mode != TrackMode::Global) {
+    // Someone (re)entered after a gap: they need not be where the last pose left off.
+    ++counters_.researches;
+    request_research();
+    s.searching = true;
+  }
+  no_person_run_ = s.person ? 0 : no_person_run_ + 1;
+  if (s.person) {
+    matcher_.set_input(q);
+    candidates_for_new_frame(research_left_ > 0);
+    const Score margin = opt_.mode == TrackMode::Trimmed ? opt_.margin : 2 * kScoreOne;
+    s.count = matcher_.score_candidates({cand_.data(), static_cast<std::size_t>(cand_count_)}, margin,
+                                        s.states, &counters_.cascade);
+    if (research_left_ > 0) --research_left_;
+  } else {
+    // No person: the previous frame's states (or the committed node) carry over at a neutral
+    // score, so the path holds its pose through the gap.
+    const Slot* prev = filled_ > 0 ? &slot(filled_ - 1) : nullptr;
+    if (prev && prev->count > 0) {
+      s.count = prev->count;
+      for (int i = 0; i < prev->count; ++i) s.states[static_cast<std::size_t>(i)] = {prev->states[static_cast<std::size_t>(i)].node, 0};
+    } else {
+      s.states[0] = {static_cast<std::uint32_t>(committed_), 0};
+      s.count = 1;
+    }
+  }
+  ++filled_;
+  if (filled_ < lag_ + 1) {
+    // Seeds for the next frame: this frame's best states (no full window yet).
+    for (int i = 0; i < s.count; ++i) {
+      const Scored& st = s.states[static_cast<std::size_t>(i)];
+      ends_[static_cast<std::size_t>(i)] = {st.score, st.node};
+    }
+    keep_best_seeds(s.count);
+    return false;
+  }
+  return commit(out);
+}
+
+// The `hypotheses` best of ends_[0, k) (value, then lower node id) become the seeds.
+void Tracker::keep_best_seeds(int k) noexcept {
+  const int top = std::min(k, opt_.hypotheses);
+  std::partial_sort(ends_.begin(), ends_.begin() + top, ends_.begin() + k, [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  for (int i = 0; i < top; ++i) seeds_[static_cast<std::size_t>(i)] = ends_[static_cast<std::size_t>(i)].second;
+  seed_count_ = top;
+}
+
+bool Tracker::flush(TrackOutput& out) noexcept {
+  if (filled_ == 0) return false;
+  return commit(out);
+}
+
+bool Tracker::commit(TrackOutput& out) noexcept {
+  for (int i = 0; i < filled_; ++i) {
+    const Slot& s = slot(i);
+    views_[static_cast<std::size_t>(i)] = {s.states.data(), static_cast<std::size_t>(s.count)};
+  }
+  const std::span<const std::span<const Scored>> frames{views_.data(), static_cast<std::size_t>(filled_)};
+  const PathResult r = selector_.best_path(
+      adj_, (free_start_ || opt_.mode == TrackMode::Global) ? -1 : committed_, frames, path_);
+  const Slot& first = slot(0);
+  out.frame = first.frame;
+  out.jumped = r.restarts > 0 && !free_start_;
+  counters_.restarts += static_cast<std::uint64_t>(r.restarts);
+  free_start_ = false;
+  if (r.valid) {
+    committed_ = static_cast<int>(path_[0]);
+    // Seeds: the best path ends at the newest frame.
+    const auto totals = selector_.last_totals();
+    const Slot& lastf = slot(filled_ - 1);
+    for (int i = 0; i < lastf.count; ++i)
+      ends_[static_cast<std::size_t>(i)] = {totals[static_cast<std::size_t>(i)], lastf.states[static_cast<std::size_t>(i)].node};
+    keep_best_seeds(lastf.count);
+  }
+  out.node = static_cast<std::uint32_t>(committed_);
+  out.score = 0;
+  for (int i = 0; i < first.count; ++i)
+    if (first.states[static_cast<std::size_t>(i)].node == out.node) out.score = first.states[static_cast<std::size_t>(i)].score;
+  if (!first.person) {
+    out.status = TrackStatus::NoPerson;
+  } else if (first.searching) {
+    out.status = TrackStatus::Searching;
+  } else if (out.score < opt_.lost_score) {
+    out.status = TrackStatus::Lost;
+  } else {
+    out.status = TrackStatus::Tracking;
+  }
+  if (first.person && opt_.mode != TrackMode::Global) {
+    low_run_ = out.score < opt_.lost_score ? low_run_ + 1 : 0;
+    if (low_run_ >= opt_.lost_frames && research_left_ == 0) {
+      ++counters_.researches;
+      low_run_ = 0;
+      request_research();
+    }
+  }
+  head_ = (head_ + 1) % (lag_ + 1);
+  --filled_;
+  return true;
+}
+
+}  // namespace posegraph

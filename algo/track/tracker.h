@@ -1,0 +1,108 @@
+#pragma once
+// Online tracker: per frame, score a trimmed candidate set, then choose the path over a fixed
+// look-ahead window by dynamic programming and commit its first node. With lag L the output
+// for frame t is known when frame t + L arrives (latency L frames); L = 0 is greedy.
+// All memory is allocated by the constructor; push() and flush() never allocate or throw.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "algo/graph/graph.h"
+#include "algo/match/matcher.h"
+#include "algo/track/path.h"
+
+namespace posegraph {
+
+enum class TrackMode : std::uint8_t {
+  Trimmed,  // graph neighbourhood of the current hypotheses + coarse-to-fine cascade
+  Full,     // every node scored every frame, same path selection (the reference for Trimmed)
+  Global,   // per-frame best node over the whole graph, no graph, no window (baseline)
+};
+
+enum class TrackStatus : std::uint8_t {
+  Tracking,   // confident match
+  Lost,       // confidence below the threshold (re-search follows after lost_frames)
+  Searching,  // committed during a global re-search
+  NoPerson,   // no silhouette in the frame: the last pose is held
+};
+const char* track_status_name(TrackStatus s);
+
+struct TrackerOptions {
+  TrackMode mode = TrackMode::Trimmed;
+  int lag = 12;                      // look-ahead frames L (window = L + 1 frames)
+  int hypotheses = 24;               // best end states kept as the next frame's seeds
+  int hops = 2;                      // candidate neighbourhood radius around the hypotheses
+  Score margin = kScoreOne / 5;      // candidates further than this below the best are dropped
+  Score lost_score = kScoreOne * 85 / 100;  // confidence below this counts as lost
+  int lost_frames = 8;               // ... for this many frames triggers a global re-search
+  int start_node = -1;               // -1: the graph's T-pose node
+};
+
+struct TrackOutput {
+  std::int64_t frame = -1;  // input frame index this output is for
+  std::uint32_t node = 0;
+  Score score = 0;          // correlation of the node with that frame (the confidence)
+  TrackStatus status = TrackStatus::Tracking;
+  bool jumped = false;      // the path restarted (no reachable state), i.e. a discontinuity
+};
+
+struct TrackerCounters {
+  CascadeCounters cascade;
+  std::uint64_t frames = 0, researches = 0, restarts = 0;
+};
+
+class Tracker {
+ public:
+  Tracker(const Graph& g, const TrackerOptions& opt);
+
+  // One frame. `q` is the frame's quantised canonical distance image, or empty when no person
+  // was found. Returns true and fills `out` when a frame (the one `lag` frames back) is
+  // committed.
+  bool push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept;
+  // At the end of a clip: commits the frames still in the window, one per call.
+  bool flush(TrackOutput& out) noexcept;
+  // Forget everything and start again from `node` (-1: T-pose); or search the whole graph.
+  void reset(int node = -1) noexcept;
+  void request_research() noexcept { research_left_ = lag_ + 1, free_start_ = true; }
+
+  const TrackerCounters& counters() const { return counters_; }
+  const TrackerOptions& options() const { return opt_; }
+  int lag() const { return lag_; }
+  int node_count() const { return n_; }
+
+ private:
+  struct Slot {
+    std::vector<Scored> states;
+    int count = 0;
+    std::int64_t frame = 0;
+    bool person = false;
+    bool searching = false;
+  };
+  Slot& slot(int i) { return ring_[static_cast<std::size_t>((head_ + i) % (lag_ + 1))]; }
+  void candidates_for_new_frame(bool all) noexcept;
+  bool commit(TrackOutput& out) noexcept;
+  void keep_best_seeds(int k) noexcept;
+
+  const Graph& g_;
+  TrackerOptions opt_;
+  AdjacencyView adj_;
+  int n_, lag_;
+  Matcher matcher_;
+  PathSelector selector_;
+  std::vector<Slot> ring_;
+  int head_ = 0, filled_ = 0;
+  std::int64_t next_frame_ = 0;
+  int committed_ = 0;
+  int low_run_ = 0, research_left_ = 0, no_person_run_ = 0;
+  bool free_start_ = false;
+  std::vector<std::uint32_t> cand_, seeds_, frontier_, next_frontier_;
+  std::vector<std::uint32_t> mark_;
+  std::uint32_t stamp_ = 0;
+  int cand_count_ = 0, seed_count_ = 0;
+  std::vector<std::span<const Scored>> views_;
+  std::vector<std::uint32_t> path_;
+  std::vector<std::pair<std::int64_t, std::uint32_t>> ends_;
+  TrackerCounters counters_;
+};
+
+}  // namespace posegraph

@@ -1,0 +1,8 @@
+# posegraph_vision: the installation's camera model (camera file), green-screen segmentation,
+# distance images and canonical encoding. No motion capture, no graph.
+posegraph_add_library(posegraph_vision
+  camera_model.cpp
+  segment.cpp
+  encode.cpp
+  DEPS posegraph_core
+  PRIVATE_DEPS PkgConfig::TOMLPP)
