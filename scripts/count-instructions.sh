@@ -84,7 +84,7 @@ cross_build() {  # OUT EXTRA_FLAGS_FOR_MATCHER
     return 0  # up to date
   fi
   mkdir -p "$objdir"
-  for s in "$SRC"/algo/*.cpp "$SRC"/bench/bench_frames.cpp; do
+  for s in "$SRC"/algo/*/*.cpp "$SRC"/bench/bench_frames.cpp; do
     local b opt=-O2 more=""
     b=$(basename "$s" .cpp)
     case $b in matcher|simd_*) opt=-O3 ;; esac
