@@ -11,3 +11,12 @@ target_compile_definitions(bench_daemon PRIVATE POSEGRAPH_SOURCE_DIR="${PROJECT_
 add_executable(bench_frames bench_frames.cpp)
 target_link_libraries(bench_frames PRIVATE posegraph_algo posegraph_flags)
 target_compile_definitions(bench_frames PRIVATE POSEGRAPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Silhouette IoU per scene condition, old key against new, without and with a clean plate.
+add_executable(segment_iou segment_iou.cpp)
+target_link_libraries(segment_iou PRIVATE posegraph_algo posegraph_flags ${OpenCV_LIBS})
+target_compile_definitions(segment_iou PRIVATE POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
+
+# Segmentation alone: old key against new, BGR and NV12, without and with a clean plate.
+add_executable(bench_segment bench_segment.cpp)
+target_link_libraries(bench_segment PRIVATE posegraph_algo posegraph_flags benchmark::benchmark)

@@ -3,6 +3,7 @@
 posegraph_add_library(posegraph_offline
   render.cpp
   clip_renderer.cpp
+  scene.cpp
   build.cpp
   evaluate.cpp
   DEPS posegraph_track posegraph_mocap posegraph_vision Threads::Threads)

@@ -3,6 +3,9 @@
 posegraph_add_library(posegraph_vision
   camera_model.cpp
   segment.cpp
+  plate.cpp
   encode.cpp
   DEPS posegraph_core
   PRIVATE_DEPS PkgConfig::TOMLPP)
+# The key's per-pixel loops are written plainly for the vectoriser (as the matcher's).
+set_source_files_properties(segment.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -4,22 +4,30 @@
 #include <cmath>
 #include <cstring>
 
-// Chroma key, then 3x3 majority vote, then run-based connected components (8-connected
-// foreground, 4-connected background for the holes). Everything works on preallocated
-// buffers; the only allocation segment() may do is sizing an empty output mask once.
+#include "algo/vision/plate.h"
+
+// Pipeline (all on preallocated buffers):
+//  1. block planes: mean luma and chroma of every 2x2 block (YUV420/NV12 chroma as it comes;
+//     BGR averaged, then BT.601 limited range);
+//  2. screen model from a sample of the blocks (border rows and columns weighted up): the
+//     dominant chroma cluster gives the screen's hue direction k and its saturation s =
+//     (chroma . k) / (Y - 16);
+//  3. per block: sure background (hue within max_hue_deg of k, saturation >= sure_bg * s),
+//     sure person (saturation < sure_fg * s, or hue far off), uncertain between; with a clean
+//     plate the plate's verdict (shadow-tolerant: darker with the expected chroma is still
+//     background) overrides the key wherever the key is not sure background;
+//  4. 3x3 majority with uncertain = 1/2 (the neighbours decide), run-based connected components
+//     (8-connected person, 4-connected holes), the person's component chosen by continuity with
+//     the tracked box and by size, small holes filled;
+//  5. edge refinement: blocks inside the kept component are filled, blocks on its edge are
+//     decided per pixel (full-resolution luma; in BGR full-resolution colour).
+// The legacy key (G - max(R, B), largest component, full resolution) stays for comparison.
 //
-// RGB frames: background iff d = G - max(R, B) >= min_green and d >= green_ratio * (G + 1),
-// evaluated through a 256-entry table: max(R, B) <= green_max_[G].
-//
-// YUV frames (I420, NV12): the same test on RGB reconstructed with BT.601 limited-range
-// coefficients (what OpenCV's BGR2YUV_I420 and most cameras' video modes use). G - R and G - B
-// depend on chroma only:
+// Legacy YUV frames (I420, NV12): the same test on RGB reconstructed with BT.601 limited-range
+// coefficients. G - R and G - B depend on chroma only:
 //   d = min(-0.391u - 2.409v, -2.409u - 0.813v)        (u = U - 128, v = V - 128)
-// decides the min_green part, and the ratio part, d >= ratio * (G + 1) with
-// G = 1.164 (Y - 16) - 0.391u - 0.813v, becomes a luma ceiling: background iff Y <= y_max(U, V)
-// (a 64 Ki-entry table built in the constructor). Chroma has half the resolution, so on edges
-// a pixel uses the chroma sample around it whose co-sited pixel is nearest in luma: the
-// full-resolution luma edge places the boundary (see key_rows()).
+// decides the min_green part, and the ratio part becomes a luma ceiling: background iff
+// Y <= y_max(U, V) (a 64 Ki-entry table built in the constructor).
 
 namespace posegraph {
 namespace {
@@ -70,11 +78,35 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
     parent[a] = b;
 }
 
+constexpr int kHistBins = 32;
+const int kSiting = std::getenv("SITING") ? std::atoi(std::getenv("SITING")) : 0;  // chroma histogram: 8 levels of U and V per bin
+
 }  // namespace
+
+const char* segment_status_name(SegmentStatus s) {
+  switch (s) {
+    case SegmentStatus::Person: return "person";
+    case SegmentStatus::NoPerson: return "no person";
+    case SegmentStatus::BadFrame: return "bad frame";
+    case SegmentStatus::WrongFrame: return "wrong frame size or format";
+  }
+  return "?";
+}
+
+const char* plate_state_name(PlateState s) {
+  switch (s) {
+    case PlateState::None: return "none";
+    case PlateState::InUse: return "in use";
+    case PlateState::Invalid: return "invalid";
+    case PlateState::Stale: return "stale";
+  }
+  return "?";
+}
 
 Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
     : w_(std::max(width, 0)), h_(std::max(height, 0)), opt_(opt) {
   if (w_ == 0 || h_ == 0) w_ = h_ = 0;
+  cw_ = (w_ + 1) / 2, ch_ = (h_ + 1) / 2;
   stride_ = ((w_ + 2 + 7) / 8) * 8 + 8;
   const std::size_t cells = static_cast<std::size_t>(h_ + 2) * stride_;
   fg_.assign(cells, 0);
@@ -85,8 +117,17 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   gaps_.resize(max_gaps);
   parent_.resize(max_gaps);
   area_.resize(max_gaps);
+  boxes_.resize(max_gaps);
   border_.resize(max_gaps);
-  y_max_.resize(static_cast<std::size_t>((w_ + 1) / 2) * ((h_ + 1) / 2));
+  const std::size_t blocks = static_cast<std::size_t>(cw_) * ch_;
+  by_.resize(blocks);
+  rowsum_.resize(static_cast<std::size_t>(3 * w_ + 8));
+  bu_.resize(blocks);
+  bv_.resize(blocks);
+  ignore_.assign(blocks, 0);
+  hist_.resize(kHistBins * kHistBins);
+  samples_.resize(3 * blocks);
+  y_max_.resize(blocks);
   uv_ceiling_.resize(65536);
   const ChromaKey ck(opt_.green_ratio, opt_.min_green);
   for (int u = 0; u < 256; ++u)
@@ -102,9 +143,38 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   }
 }
 
-// Writes the 0/1 key (1 = person candidate) into rows 1..h, columns 1..w of `key` and
+bool Segmenter::set_plate(const CleanPlate* plate) noexcept {
+  plate_ = nullptr;
+  if (!plate) {
+    plate_state_ = PlateState::None;
+    return true;
+  }
+  if (plate->empty() || plate->width() != w_ || plate->height() != h_) {
+    plate_state_ = PlateState::Invalid;
+    return false;
+  }
+  plate_ = plate;
+  plate_state_ = PlateState::InUse;
+  return true;
+}
+
+bool Segmenter::set_ignore(const Image8& mask) {
+  if (mask.width != w_ || mask.height != h_ || mask.channels != 1) return false;
+  have_ignore_ = false;
+  for (int by = 0; by < ch_; ++by)
+    for (int bx = 0; bx < cw_; ++bx) {
+      const int x = 2 * bx, y = 2 * by;
+      const int x1 = std::min(x + 1, w_ - 1), y1 = std::min(y + 1, h_ - 1);
+      const bool ig = mask.row(y)[x] || mask.row(y)[x1] || mask.row(y1)[x] || mask.row(y1)[x1];
+      ignore_[static_cast<std::size_t>(by) * cw_ + bx] = ig;
+      have_ignore_ |= ig;
+    }
+  return true;
+}
+
+// Legacy key. Writes the 0/1 key (1 = person candidate) into rows 1..h, columns 1..w of `key` and
 // replicates the border ring.
-void Segmenter::key_rows(const FrameView& f, std::uint8_t* key) noexcept {
+void Segmenter::legacy_key(const FrameView& f, std::uint8_t* key) noexcept {
   const int w = w_, h = h_, s = stride_;
   const std::int16_t* gm = green_max_;
   if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
@@ -186,27 +256,561 @@ void Segmenter::key_rows(const FrameView& f, std::uint8_t* key) noexcept {
   std::memcpy(key + static_cast<std::size_t>(h + 1) * s, key + static_cast<std::size_t>(h) * s, s);
 }
 
-// 3x3 majority (>= 5 of 9) from tmp_ into fg_, eight pixels per step: per byte the sum of nine
-// 0/1 values is at most 9, so adding 123 sets bit 7 exactly when the sum is >= 5.
-void Segmenter::majority() noexcept {
+// Mean luma and chroma per 2x2 block.
+void Segmenter::block_planes(const FrameView& f) noexcept {
+  const int w = w_, h = h_, cw = cw_;
+  for (int by = 0; by < ch_; ++by) {
+    const int y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
+    std::uint8_t* oy = by_.data() + static_cast<std::size_t>(by) * cw;
+    std::uint8_t* ou = bu_.data() + static_cast<std::size_t>(by) * cw;
+    std::uint8_t* ov = bv_.data() + static_cast<std::size_t>(by) * cw;
+    if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
+      const int ib = f.format == PixelFormat::BGR24 ? 0 : 2, ir = 2 - ib;
+      const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+      const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+      // Two passes the vectoriser handles: the two rows added, then each block's pair of
+      // pixels added and converted (4x the mean; the conversion's coefficients absorb it).
+      std::uint16_t* rs = rowsum_.data();
+      const int n3 = 3 * w;
+      for (int i = 0; i < n3; ++i) rs[i] = static_cast<std::uint16_t>(p0[i] + p1[i]);
+      if (w & 1) {  // odd width: the last column counted twice
+        for (int c = 0; c < 3; ++c) rs[n3 + c] = rs[n3 - 3 + c];
+      }
+      for (int bx = 0; bx < cw; ++bx) {
+        const std::uint16_t* a = rs + 6 * bx;
+        const std::int32_t b = a[ib] + a[ib + 3], g = a[1] + a[4], r = a[ir] + a[ir + 3];
+        oy[bx] = static_cast<std::uint8_t>(16 + ((66 * r + 129 * g + 25 * b + 512) >> 10));
+        ou[bx] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 512) >> 10));
+        ov[bx] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 512) >> 10));
+      }
+    } else {
+      const bool nv12 = f.format == PixelFormat::NV12;
+      const std::uint8_t* l0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+      const std::uint8_t* l1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+      const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
+      const std::uint8_t* v = nv12 ? u + 1 : f.planes[2] + static_cast<std::size_t>(by) * f.strides[2];
+      const int full = w / 2;
+      for (int bx = 0; bx < full; ++bx)
+        oy[bx] = static_cast<std::uint8_t>((l0[2 * bx] + l0[2 * bx + 1] + l1[2 * bx] + l1[2 * bx + 1] + 2) >> 2);
+      if (full < cw) oy[full] = static_cast<std::uint8_t>((l0[2 * full] + l1[2 * full] + 1) >> 1);
+      if (nv12) {
+        for (int bx = 0; bx < cw; ++bx) ou[bx] = u[2 * bx], ov[bx] = v[2 * bx];
+      } else {
+        std::memcpy(ou, u, cw);
+        std::memcpy(ov, v, cw);
+      }
+    }
+  }
+}
+
+// The screen: the dominant chroma cluster of a sample of blocks (every 2nd block in the four
+// block rows/columns along the frame's border, counted three times; every 8th elsewhere),
+// ignoring near-grey, black and saturated samples (no usable keying screen looks like that).
+void Segmenter::estimate_screen() noexcept {
+  screen_ = {};
+  const int cw = cw_, ch = ch_;
+  std::int16_t* s = samples_.data();
+  int ns = 0;
+  std::fill(hist_.begin(), hist_.end(), 0);
+  long ysum = 0;
+  int dark = 0, bright = 0, total = 0;
+  for (int by = 0; by < ch; by += 2) {
+    const bool edge_row = by < 4 || by >= ch - 4;
+    const std::uint8_t* ry = by_.data() + static_cast<std::size_t>(by) * cw;
+    const std::uint8_t* ru = bu_.data() + static_cast<std::size_t>(by) * cw;
+    const std::uint8_t* rv = bv_.data() + static_cast<std::size_t>(by) * cw;
+    for (int bx = 0; bx < cw;) {
+      const bool edge = edge_row || bx < 4 || bx >= cw - 4;
+      if (edge || (by % 8 == 0)) {
+        const int y = ry[bx], u = ru[bx], v = rv[bx];
+        ++total;
+        ysum += y;
+        dark += y < 28;
+        bright += y > 240;
+        const int chroma = std::abs(u - 128) + std::abs(v - 128);
+        if (y >= 24 && y <= 240 && chroma >= 8) {
+          const int weight = edge ? 3 : 1;
+          hist_[(u >> 3) * kHistBins + (v >> 3)] = static_cast<std::uint16_t>(hist_[(u >> 3) * kHistBins + (v >> 3)] + weight);
+          s[3 * ns] = static_cast<std::int16_t>(u), s[3 * ns + 1] = static_cast<std::int16_t>(v),
+          s[3 * ns + 2] = static_cast<std::int16_t>(y);
+          ++ns;
+        }
+      }
+      bx += edge ? 2 : 8;
+    }
+  }
+  frame_y_ = total ? static_cast<int>(ysum / total) : 0;
+  dark_share_ = total ? static_cast<double>(dark) / total : 1.0;
+  bright_share_ = total ? static_cast<double>(bright) / total : 0.0;
+  if (ns < 16) return;
+  int best = -1, best_sum = 0, all = 0;
+  for (int i = 0; i < kHistBins; ++i)
+    for (int j = 0; j < kHistBins; ++j) {
+      all += hist_[i * kHistBins + j];
+      int sum = 0;
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj) {
+          const int a = i + di, b = j + dj;
+          if (a >= 0 && b >= 0 && a < kHistBins && b < kHistBins) sum += hist_[a * kHistBins + b];
+        }
+      if (sum > best_sum) best_sum = sum, best = i * kHistBins + j;
+    }
+  if (best < 0 || all == 0) return;
+  const int bu = best / kHistBins, bv = best % kHistBins;
+  long su = 0, sv = 0, sy = 0;
+  int n = 0;
+  for (int i = 0; i < ns; ++i) {
+    const int u = s[3 * i], v = s[3 * i + 1];
+    if (std::abs((u >> 3) - bu) > 1 || std::abs((v >> 3) - bv) > 1) continue;
+    su += u, sv += v, sy += s[3 * i + 2], ++n;
+  }
+  if (n < 8) return;
+  const double mu = static_cast<double>(su) / n - 128, mv = static_cast<double>(sv) / n - 128;
+  const double len = std::hypot(mu, mv);
+  if (len < 6) return;
+  const double ku = mu / len, kv = mv / len;
+  // Saturation: median over the cluster's hue (any brightness: shadows and folds included).
+  std::uint16_t* sat_hist = hist_.data();  // reused: 256 bins of 1/128
+  std::fill(sat_hist, sat_hist + 256, 0);
+  int ncl = 0;
+  for (int i = 0; i < ns; ++i) {
+    const double u = s[3 * i] - 128, v = s[3 * i + 1] - 128;
+    const double along = u * ku + v * kv, perp = std::abs(u * kv - v * ku);
+    if (along <= 0 || perp > 0.5 * along) continue;
+    const double sat = along / std::max(s[3 * i + 2] - 16, 8);
+    ++sat_hist[std::min(255, static_cast<int>(sat * 128))];
+    ++ncl;
+  }
+  int acc = 0, med = 0;
+  for (; med < 256; ++med)
+    if ((acc += sat_hist[med]) * 2 >= ncl) break;
+  // The screen's brighter end (90th percentile of the cluster's luma): a screen-hued pixel
+  // much brighter than any of the screen is light clothing with spill on it.
+  std::fill(sat_hist, sat_hist + 256, 0);
+  for (int i = 0; i < ns; ++i) {
+    const int u = s[3 * i], v = s[3 * i + 1];
+    if (std::abs((u >> 3) - bu) > 1 || std::abs((v >> 3) - bv) > 1) continue;
+    ++sat_hist[s[3 * i + 2]];
+  }
+  int ytop = 255;
+  acc = 0;
+  for (int y = 0; y < 256; ++y)
+    if ((acc += sat_hist[y]) * 10 >= n * 9) {
+      ytop = y;
+      break;
+    }
+  y_unsure_ = 16 + static_cast<int>(std::lround((ytop - 16) * opt_.spill_unsure));
+  y_person_ = 16 + static_cast<int>(std::lround((ytop - 16) * opt_.spill_person));
+  screen_.u = static_cast<int>(std::lround(mu + 128));
+  screen_.v = static_cast<int>(std::lround(mv + 128));
+  screen_.y = static_cast<int>(sy / n);
+  screen_.saturation = (med + 0.5) / 128.0;
+  screen_.coverage = static_cast<double>(best_sum) / all;
+  screen_.valid = screen_.saturation >= 0.12;
+  ku_ = static_cast<std::int32_t>(std::lround(ku * 256));
+  kv_ = static_cast<std::int32_t>(std::lround(kv * 256));
+  thr_bg_ = static_cast<std::int32_t>(std::lround(opt_.sure_bg * screen_.saturation * 256));
+  thr_fg_ = static_cast<std::int32_t>(std::lround(opt_.sure_fg * screen_.saturation * 256));
+  const double t = std::tan(std::clamp(opt_.max_hue_deg, 1.0, 80.0) * 3.14159265358979 / 180);
+  tan_ = static_cast<std::int32_t>(std::lround(t * 256));
+  tan2_ = static_cast<std::int32_t>(std::lround(std::min(t * 2, 20.0) * 256));
+  min_along_ = static_cast<std::int32_t>(std::lround(std::max(3.0, 0.15 * len) * 256));
+}
+
+// Key class of one sample: 0 sure background, 1 uncertain, 2 sure person.
+inline int Segmenter::key_class(int y, int u, int v) const noexcept {
+  const std::int32_t cu = u - 128, cv = v - 128;
+  const std::int32_t along = ku_ * cu + kv_ * cv;            // x 256
+  const std::int32_t perp = std::abs(kv_ * cu - ku_ * cv);   // x 256
+  const std::int32_t yb = std::max(y - 16, 12);
+  if (along < thr_fg_ * yb || perp * 256 > tan2_ * along + (6 << 16) || y > y_person_) return 2;
+  if (along >= thr_bg_ * yb && along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16) && y <= y_unsure_)
+    return 0;
+  return 1;
+}
+
+// For an uncertain pixel: does it lean to the screen (saturation above the midpoint of the
+// two hysteresis thresholds)? Places the edge of blurred or mixed pixels near half coverage.
+inline bool Segmenter::key_leans_screen(int y, int u, int v) const noexcept {
+  const std::int32_t cu = u - 128, cv = v - 128;
+  const std::int32_t along = ku_ * cu + kv_ * cv;
+  const std::int32_t perp = std::abs(kv_ * cu - ku_ * cv);
+  return along >= ((thr_bg_ + thr_fg_) >> 1) * std::max(y - 16, 12) && perp * 256 <= tan2_ * along &&
+         y <= y_unsure_;
+}
+
+// Plate class of one sample given the plate's luma and block chroma: background when the
+// chroma is what the plate has at this brightness (shadows: darker, chroma shrinks with luma).
+inline int Segmenter::plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept {
+  const std::int32_t yl = ((y - 16) * plate_gain_) >> 8;  // live luma in plate exposure
+  const std::int32_t pl = std::max(py - 16, 4);
+  const std::int32_t r = (std::max(yl, 0) << 8) / pl;     // x 256
+  const std::int32_t eu = ((pu - 128) * r) >> 8, ev = ((pv - 128) * r) >> 8;
+  const std::int32_t du = u - plate_du_ - 128 - eu, dv = v - plate_dv_ - 128 - ev;
+  const std::int32_t dc = std::abs(du) + std::abs(dv);
+  if (r > 384 || r < 32 || dc > 4 * spread + 16) return 2;
+  if (r <= 300 && r >= 64 && dc <= 2 * spread + 6) return 0;
+  return 1;
+}
+
+// Classes of all blocks into tmp_ (rows 1..ch, columns 1..cw) with a replicated border ring.
+void Segmenter::classify_blocks() noexcept {
+  const int cw = cw_, s = stride_;
+  const bool plate = plate_ && plate_state_ == PlateState::InUse;
+  long key_bg = 0, disagree = 0;
+  for (int by = 0; by < ch_; ++by) {
+    const std::size_t row = static_cast<std::size_t>(by) * cw;
+    const std::uint8_t* ry = by_.data() + row;
+    const std::uint8_t* ru = bu_.data() + row;
+    const std::uint8_t* rv = bv_.data() + row;
+    std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(by + 1) * s + 1;
+    if (screen_.valid) {
+      // key_class(), branch-free for the vectoriser.
+      const std::int32_t ku = ku_, kv = kv_, tb = thr_bg_, tf = thr_fg_, t1 = tan_, t2 = tan2_, ma = min_along_;
+      const std::int32_t yu = y_unsure_, yp = y_person_;
+      for (int bx = 0; bx < cw; ++bx) {
+        const std::int32_t y = ry[bx], cu = ru[bx] - 128, cv = rv[bx] - 128;
+        const std::int32_t along = ku * cu + kv * cv;
+        const std::int32_t pr = kv * cu - ku * cv;
+        const std::int32_t perp = pr < 0 ? -pr : pr;
+        const std::int32_t yb = y - 16 > 12 ? y - 16 : 12;
+        const std::int32_t person = (along < tf * yb) | (perp * 256 > t2 * along + (6 << 16)) | (y > yp);
+        const std::int32_t screen = (along >= tb * yb) & (along >= ma) & (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
+        o[bx] = static_cast<std::uint8_t>(1 + person - (screen & (person ^ 1)));
+      }
+    } else {
+      std::memset(o, 1, cw);  // no screen: only a plate can decide
+    }
+    if (plate) {
+      const std::uint8_t* py = plate_->block_y() + row;
+      const std::uint8_t* pu = plate_->u_mean() + row;
+      const std::uint8_t* pv = plate_->v_mean() + row;
+      const std::uint8_t* ps = plate_->c_spread() + row;
+      for (int bx = 0; bx < cw; ++bx) {
+        const int k = o[bx];
+        const int p = plate_class(ry[bx], ru[bx], rv[bx], py[bx], pu[bx], pv[bx], ps[bx]);
+        key_bg += k == 0;
+        disagree += k == 0 && p == 2;
+        o[bx] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 ? k : p));
+      }
+    }
+    if (have_ignore_) {
+      const std::uint8_t* ig = ignore_.data() + row;
+      for (int bx = 0; bx < cw; ++bx)
+        if (ig[bx]) o[bx] = 0;
+    }
+  }
+  // Stale plate: much of what the key sees as screen, the plate says is not (the camera
+  // moved, the lights changed). Reported; this frame is classified again without it.
+  if (plate && key_bg > 64 && disagree * 5 > key_bg) {
+    plate_state_ = PlateState::Stale;
+    classify_blocks();
+    plate_state_ = PlateState::Stale;
+    return;
+  }
+  std::uint8_t* g = tmp_.data();
+  for (int y = 1; y <= ch_; ++y) {
+    std::uint8_t* r = g + static_cast<std::size_t>(y) * s;
+    r[0] = r[1];
+    r[cw + 1] = r[cw];
+    std::memset(r + cw + 2, 0, s - cw - 2);
+  }
+  std::memcpy(g, g + s, s);
+  std::memcpy(g + static_cast<std::size_t>(ch_ + 1) * s, g + static_cast<std::size_t>(ch_) * s, s);
+}
+
+// 3x3 sum >= threshold from `in` into 0/1 `out`, eight cells per step (per-byte sums <= 18).
+void Segmenter::majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept {
   const int s = stride_;
-  for (int y = 1; y <= h_; ++y) {
-    const std::uint8_t* a = tmp_.data() + static_cast<std::size_t>(y - 1) * s;
+  const std::uint64_t add = kOnes * static_cast<std::uint64_t>(128 - threshold);
+  for (int y = 1; y <= gh; ++y) {
+    const std::uint8_t* a = in + static_cast<std::size_t>(y - 1) * s;
     const std::uint8_t* b = a + s;
     const std::uint8_t* c = b + s;
-    std::uint8_t* o = fg_.data() + static_cast<std::size_t>(y) * s + 1;
-    for (int x = 0; x < w_; x += 8) {
+    std::uint8_t* o = out + static_cast<std::size_t>(y) * s + 1;
+    for (int x = 0; x < gw; x += 8) {
       const std::uint64_t sum = load8(a + x) + load8(a + x + 1) + load8(a + x + 2) + load8(b + x) +
                                 load8(b + x + 1) + load8(b + x + 2) + load8(c + x) +
                                 load8(c + x + 1) + load8(c + x + 2);
-      store8(o + x, ((sum + 0x7B7B7B7B7B7B7B7BULL) >> 7) & kOnes);
+      store8(o + x, ((sum + add) >> 7) & kOnes);
     }
+  }
+}
+
+// Foreground runs of a 0/1 grid, united with overlapping (8-connected) runs of the previous
+// row; then the root, area and box of every component.
+std::int32_t Segmenter::label(const std::uint8_t* grid, int gw, int gh) noexcept {
+  const int s = stride_;
+  Run* runs = runs_.data();
+  std::int32_t* parent = parent_.data();
+  std::int32_t nr = 0, prev_begin = 0, prev_end = 0;
+  for (int y = 0; y < gh; ++y) {
+    const std::uint8_t* r = grid + static_cast<std::size_t>(y + 1) * s + 1;
+    const std::int32_t cur_begin = nr;
+    int x = 0;
+    while (x < gw) {
+      while (x + 8 <= gw && load8(r + x) == 0) x += 8;
+      while (x < gw && !r[x]) ++x;
+      if (x >= gw) break;
+      const int x0 = x;
+      while (x + 8 <= gw && load8(r + x) == kOnes) x += 8;
+      while (x < gw && r[x]) ++x;
+      runs[nr] = Run{x0, x - 1, y};
+      parent[nr] = nr;
+      ++nr;
+    }
+    std::int32_t i = prev_begin, j = cur_begin;
+    while (i < prev_end && j < nr) {
+      if (runs[i].x1 + 1 < runs[j].x0) {
+        ++i;
+      } else if (runs[j].x1 + 1 < runs[i].x0) {
+        ++j;
+      } else {
+        unite(parent, i, j);
+        if (runs[i].x1 < runs[j].x1)
+          ++i;
+        else
+          ++j;
+      }
+    }
+    prev_begin = cur_begin;
+    prev_end = nr;
+  }
+  std::int32_t* area = area_.data();
+  Box* boxes = boxes_.data();
+  for (std::int32_t i = 0; i < nr; ++i) {
+    const std::int32_t root = find(parent, i);
+    parent[i] = root;
+    if (root == i) area[i] = 0, boxes[i] = Box{runs[i].x0, runs[i].y, runs[i].x1, runs[i].y};
+    area[root] += runs[i].x1 - runs[i].x0 + 1;
+    Box& b = boxes[root];
+    b.x0 = std::min(b.x0, runs[i].x0), b.x1 = std::max(b.x1, runs[i].x1), b.y1 = runs[i].y;
+  }
+  return nr;
+}
+
+// The person's component. Legacy: the largest. Otherwise among those of at least
+// min_person_pixels: the one that continues the tracked box (share of its box inside the hint
+// box, and of the hint box it covers), then the larger one.
+std::int32_t Segmenter::choose(std::int32_t nr, int scale) noexcept {
+  const std::int32_t* area = area_.data();
+  const std::int32_t* parent = parent_.data();
+  const Rect hint = !hint_.empty() ? hint_ : last_box_;
+  std::int32_t best = -1;
+  double best_score = -1;
+  for (std::int32_t i = 0; i < nr; ++i) {
+    if (parent[i] != i) continue;
+    double score = area[i];
+    if (!opt_.legacy && !hint.empty()) {
+      const Box& b = boxes_[i];
+      const double x0 = std::max<double>(b.x0 * scale, hint.x), x1 = std::min<double>((b.x1 + 1) * scale, hint.x + hint.width);
+      const double y0 = std::max<double>(b.y0 * scale, hint.y), y1 = std::min<double>((b.y1 + 1) * scale, hint.y + hint.height);
+      const double inter = x1 > x0 && y1 > y0 ? (x1 - x0) * (y1 - y0) : 0.0;
+      const double own = static_cast<double>(b.x1 - b.x0 + 1) * (b.y1 - b.y0 + 1) * scale * scale;
+      const double hint_area = static_cast<double>(hint.width) * hint.height;
+      score *= 0.2 + inter / own + inter / hint_area;
+    }
+    if (score > best_score) best_score = score, best = i;
+  }
+  return best;
+}
+
+// Compacts the runs of component `best` (still in row order) and returns their count.
+std::int32_t Segmenter::keep(std::int32_t nr, std::int32_t best, Box& box) noexcept {
+  Run* runs = runs_.data();
+  std::int32_t nk = 0;
+  for (std::int32_t i = 0; i < nr; ++i)
+    if (parent_[i] == best) runs[nk++] = runs[i];
+  box = boxes_[best];
+  return nk;
+}
+
+// Background gaps inside the box (every box row holds a kept run: the component is connected),
+// 4-connected between rows; parent_, area_ and border_ then describe each gap's hole.
+std::int32_t Segmenter::holes(std::int32_t nk, const Box& box, int /*max_hole*/) noexcept {
+  Run* runs = runs_.data();
+  Run* gaps = gaps_.data();
+  std::int32_t* parent = parent_.data();
+  std::uint8_t* border = border_.data();
+  std::int32_t ng = 0, prev_begin = 0, prev_end = 0;
+  for (std::int32_t k = 0; k < nk;) {
+    const int y = runs[k].y;
+    const bool edge_row = y == box.y0 || y == box.y1;
+    const std::int32_t cur_begin = ng;
+    int start = box.x0;
+    for (; k < nk && runs[k].y == y; ++k) {
+      if (runs[k].x0 > start) {
+        gaps[ng] = Run{start, runs[k].x0 - 1, y};
+        border[ng] = edge_row || start == box.x0;
+        parent[ng] = ng;
+        ++ng;
+      }
+      start = runs[k].x1 + 1;
+    }
+    if (start <= box.x1) {
+      gaps[ng] = Run{start, box.x1, y};
+      border[ng] = 1;
+      parent[ng] = ng;
+      ++ng;
+    }
+    std::int32_t i = prev_begin, j = cur_begin;
+    while (i < prev_end && j < ng) {
+      if (gaps[i].x1 < gaps[j].x0) {
+        ++i;
+      } else if (gaps[j].x1 < gaps[i].x0) {
+        ++j;
+      } else {
+        unite(parent, i, j);
+        if (gaps[i].x1 < gaps[j].x1)
+          ++i;
+        else
+          ++j;
+      }
+    }
+    prev_begin = cur_begin;
+    prev_end = ng;
+  }
+  std::int32_t* area = area_.data();
+  std::fill(area, area + ng, 0);
+  for (std::int32_t g = 0; g < ng; ++g) {
+    const std::int32_t root = find(parent, g);
+    parent[g] = root;
+    area[root] += gaps[g].x1 - gaps[g].x0 + 1;
+    border[root] = static_cast<std::uint8_t>(border[root] | border[g]);
+  }
+  return ng;
+}
+
+// Full-resolution class of one pixel: its own colour (BGR) or its own luma with its block's
+// chroma (YUV), against the key and the plate.
+int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
+  const std::size_t bi = static_cast<std::size_t>(y >> 1) * cw_ + (x >> 1);
+  int yy, uu, vv;
+  if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
+    const std::uint8_t* p = f.planes[0] + static_cast<std::size_t>(y) * f.strides[0] + 3 * x;
+    const int ib = f.format == PixelFormat::BGR24 ? 0 : 2;
+    bgr_to_ycbcr(p[ib], p[1], p[2 - ib], yy, uu, vv);
+  } else {
+    yy = f.planes[0][static_cast<std::size_t>(y) * f.strides[0] + x];
+    uu = bu_[bi], vv = bv_[bi];
+  }
+  if (have_ignore_ && ignore_[bi]) return 0;
+  const bool yuv = !(f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24);
+  int k = 1;
+  bool lean = false;
+  if (screen_.valid) {
+    if (!yuv) {
+      k = key_class(yy, uu, vv);
+      lean = k == 1 && key_leans_screen(yy, uu, vv);
+    }
+    if (yuv || k == 1) {
+      // On an edge a block's chroma mixes both sides (YUV; in BGR, chroma-subsampled sources
+      // such as JPEG): the pixel takes the chroma of the block around it (its own or a
+      // neighbour) whose mean luma is nearest its own, so the full-resolution luma edge
+      // places the boundary (right for chroma averaged over the block, as ISPs make it).
+      const int bx = x >> 1, by = y >> 1;
+      int best = 1 << 30;
+      std::size_t bj = bi;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = bx + dx, ny = by + dy;
+          if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
+          const std::size_t j = static_cast<std::size_t>(ny) * cw_ + nx;
+          const int d = std::abs(by_[j] - yy) + (std::abs(2 * nx - x) + std::abs(2 * ny - y)) / 2;
+          if (d < best) best = d, bj = j;
+        }
+      if (yuv) uu = bu_[bj], vv = bv_[bj];
+      k = key_class(yy, bu_[bj], bv_[bj]);
+      lean = k == 1 && key_leans_screen(yy, bu_[bj], bv_[bj]);
+    }
+  }
+  if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint
+  if (!plate_ || plate_state_ != PlateState::InUse || k == 0) return k;
+  const int p = plate_class(yy, uu, vv, plate_->y_mean()[static_cast<std::size_t>(y) * w_ + x],
+                            plate_->u_mean()[bi], plate_->v_mean()[bi], plate_->c_spread()[bi]);
+  return p == 1 ? k : p;
+}
+
+// Marks the kept blocks (runs and filled holes) in fg_, then writes the mask: blocks whose
+// eight neighbours are kept too are filled, blocks on the edge (kept or next to a kept one)
+// are decided per pixel: person unless sure background or uncertain leaning to the screen
+// (hysteresis: uncertain pixels join the person only next to it).
+void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int max_hole, Silhouette& out) noexcept {
+  const int s = stride_;
+  std::uint8_t* km = fg_.data();
+  std::memset(km, 0, fg_.size());
+  for (std::int32_t k = 0; k < nk; ++k)
+    std::memset(km + static_cast<std::size_t>(runs_[k].y + 1) * s + 1 + runs_[k].x0, 1, runs_[k].x1 - runs_[k].x0 + 1);
+  for (std::int32_t g = 0; g < ng; ++g) {
+    const std::int32_t root = parent_[g];
+    if (border_[root] || area_[root] > max_hole) continue;
+    std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 1, gaps_[g].x1 - gaps_[g].x0 + 1);
+  }
+  int bx0 = cw_, bx1 = -1, by0 = ch_, by1 = -1;
+  for (std::int32_t k = 0; k < nk; ++k)
+    bx0 = std::min(bx0, runs_[k].x0), bx1 = std::max(bx1, runs_[k].x1), by0 = std::min(by0, runs_[k].y),
+    by1 = std::max(by1, runs_[k].y);
+  bx0 = std::max(bx0 - 1, 0), by0 = std::max(by0 - 1, 0);
+  bx1 = std::min(bx1 + 1, cw_ - 1), by1 = std::min(by1 + 1, ch_ - 1);
+  std::uint8_t* m = out.mask.data.data();
+  const int w = w_, h = h_;
+  int area = 0, px0 = w, px1 = -1, py0 = h, py1 = -1;
+  for (int by = by0; by <= by1; ++by) {
+    const std::uint8_t* r0 = km + static_cast<std::size_t>(by) * s;  // row above (padded)
+    const std::uint8_t* r1 = r0 + s;
+    const std::uint8_t* r2 = r1 + s;
+    const int y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
+    for (int bx = bx0; bx <= bx1; ++bx) {
+      const int c = bx + 1;
+      const int self = r1[c];
+      const int n = r0[c - 1] + r0[c] + r0[c + 1] + r1[c - 1] + r1[c + 1] + r2[c - 1] + r2[c] + r2[c + 1];
+      if (!self && n == 0) continue;
+      const int x0 = 2 * bx, x1 = std::min(x0 + 1, w - 1);
+      bool any = false;
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          bool on;
+          if (self && n == 8)
+            on = !(have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]);
+          else {
+            on = pixel_class(f, x, y) != 0;
+          }
+          if (!on) continue;
+          m[static_cast<std::size_t>(y) * w + x] = 255;
+          ++area;
+          any = true;
+          if (y1 == y0 && x1 == x0) break;
+        }
+      if (any) {
+        px0 = std::min(px0, x0), px1 = std::max(px1, x1), py0 = std::min(py0, y0), py1 = std::max(py1, y1);
+      }
+    }
+  }
+  out.area = area;
+  out.box = area ? Rect{px0, py0, px1 - px0 + 1, py1 - py0 + 1} : Rect{};
+  if (area) {  // the block box can be a pixel wider than the mask: tighten it
+    auto col_empty = [&](int x) {
+      for (int y = out.box.y; y < out.box.y + out.box.height; ++y)
+        if (m[static_cast<std::size_t>(y) * w + x]) return false;
+      return true;
+    };
+    auto row_empty = [&](int y) {
+      const std::uint8_t* r = m + static_cast<std::size_t>(y) * w + out.box.x;
+      for (int x = 0; x < out.box.width; ++x)
+        if (r[x]) return false;
+      return true;
+    };
+    while (out.box.width > 1 && col_empty(out.box.x)) ++out.box.x, --out.box.width;
+    while (out.box.width > 1 && col_empty(out.box.x + out.box.width - 1)) --out.box.width;
+    while (out.box.height > 1 && row_empty(out.box.y)) ++out.box.y, --out.box.height;
+    while (out.box.height > 1 && row_empty(out.box.y + out.box.height - 1)) --out.box.height;
   }
 }
 
 bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
   out.box = {};
   out.area = 0;
+  out.status = SegmentStatus::WrongFrame;
   const bool mask_ok = out.mask.width == w_ && out.mask.height == h_ && out.mask.channels == 1 &&
                        out.mask.data.size() == static_cast<std::size_t>(w_) * h_;
   if (mask_ok && w_ > 0) std::memset(out.mask.data.data(), 0, out.mask.data.size());
@@ -237,139 +841,91 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
       return false;
     }
   }
+  out.status = SegmentStatus::NoPerson;
 
-  key_rows(f, opt_.denoise ? tmp_.data() : fg_.data());
-  if (opt_.denoise) majority();
-
-  // Foreground runs, united with overlapping (8-connected) runs of the previous row.
-  const int w = w_, h = h_, s = stride_;
-  Run* runs = runs_.data();
-  std::int32_t* parent = parent_.data();
-  std::int32_t nr = 0, prev_begin = 0, prev_end = 0;
-  for (int y = 0; y < h; ++y) {
-    const std::uint8_t* r = fg_.data() + static_cast<std::size_t>(y + 1) * s + 1;
-    const std::int32_t cur_begin = nr;
-    int x = 0;
-    while (x < w) {
-      while (x + 8 <= w && load8(r + x) == 0) x += 8;
-      while (x < w && !r[x]) ++x;
-      if (x >= w) break;
-      const int x0 = x;
-      while (x + 8 <= w && load8(r + x) == kOnes) x += 8;
-      while (x < w && r[x]) ++x;
-      runs[nr] = Run{x0, x - 1, y};
-      parent[nr] = nr;
-      ++nr;
+  if (opt_.legacy) {
+    legacy_key(f, opt_.denoise ? tmp_.data() : fg_.data());
+    if (opt_.denoise) majority(tmp_.data(), fg_.data(), w_, h_, 5);
+    const std::int32_t nr = label(fg_.data(), w_, h_);
+    if (nr == 0) return false;
+    const std::int32_t best = choose(nr, 1);
+    if (area_[best] < opt_.min_person_pixels || area_[best] <= 0) return false;
+    const int kept_area = area_[best];
+    Box b;
+    const std::int32_t nk = keep(nr, best, b);
+    const std::int32_t ng = holes(nk, b, opt_.max_hole_pixels);
+    std::uint8_t* m = out.mask.data.data();
+    for (std::int32_t k = 0; k < nk; ++k)
+      std::memset(m + static_cast<std::size_t>(runs_[k].y) * w_ + runs_[k].x0, 255, runs_[k].x1 - runs_[k].x0 + 1);
+    int filled = 0;
+    for (std::int32_t g = 0; g < ng; ++g) {
+      const std::int32_t root = parent_[g];
+      if (border_[root] || area_[root] > opt_.max_hole_pixels) continue;
+      const int len = gaps_[g].x1 - gaps_[g].x0 + 1;
+      std::memset(m + static_cast<std::size_t>(gaps_[g].y) * w_ + gaps_[g].x0, 255, len);
+      filled += len;
     }
-    std::int32_t i = prev_begin, j = cur_begin;
-    while (i < prev_end && j < nr) {
-      if (runs[i].x1 + 1 < runs[j].x0) {
-        ++i;
-      } else if (runs[j].x1 + 1 < runs[i].x0) {
-        ++j;
-      } else {
-        unite(parent, i, j);
-        if (runs[i].x1 < runs[j].x1)
-          ++i;
-        else
-          ++j;
-      }
-    }
-    prev_begin = cur_begin;
-    prev_end = nr;
-  }
-  if (nr == 0) return false;
-
-  // Largest component.
-  std::int32_t* area = area_.data();
-  std::fill(area, area + nr, 0);
-  std::int32_t best = 0;
-  for (std::int32_t i = 0; i < nr; ++i) {
-    const std::int32_t root = find(parent, i);
-    parent[i] = root;
-    area[root] += runs[i].x1 - runs[i].x0 + 1;
-    if (area[root] > area[best] || (area[root] == area[best] && root < best)) best = root;
-  }
-  const int kept_area = area[best];
-  if (kept_area < opt_.min_person_pixels || kept_area <= 0) return false;
-
-  // Keep its runs (compacted in place, still in row order) and its box.
-  std::int32_t nk = 0;
-  int bx0 = w, bx1 = -1, by0 = h, by1 = -1;
-  for (std::int32_t i = 0; i < nr; ++i) {
-    if (parent[i] != best) continue;
-    const Run run = runs[i];
-    bx0 = std::min(bx0, run.x0), bx1 = std::max(bx1, run.x1);
-    by0 = std::min(by0, run.y), by1 = std::max(by1, run.y);
-    runs[nk++] = run;
+    out.box = Rect{b.x0, b.y0, b.x1 - b.x0 + 1, b.y1 - b.y0 + 1};
+    out.area = kept_area + filled;
+    out.status = SegmentStatus::Person;
+    return true;
   }
 
-  // Background gaps inside the box (every box row holds a kept run: the component is
-  // connected), 4-connected between rows.
-  Run* gaps = gaps_.data();
-  std::uint8_t* border = border_.data();
-  std::int32_t ng = 0;
-  prev_begin = prev_end = 0;
-  for (std::int32_t k = 0; k < nk;) {
-    const int y = runs[k].y;
-    const bool edge_row = y == by0 || y == by1;
-    const std::int32_t cur_begin = ng;
-    int start = bx0;
-    for (; k < nk && runs[k].y == y; ++k) {
-      if (runs[k].x0 > start) {
-        gaps[ng] = Run{start, runs[k].x0 - 1, y};
-        border[ng] = edge_row || start == bx0;
-        parent[ng] = ng;
-        ++ng;
-      }
-      start = runs[k].x1 + 1;
+  block_planes(f);
+  estimate_screen();
+  if (plate_state_ == PlateState::Stale) plate_state_ = PlateState::InUse;  // re-checked per frame
+  if (plate_ && plate_state_ == PlateState::InUse) {
+    // Follow white balance and exposure: the live screen against the plate's.
+    const ScreenModel& ps = plate_->screen();
+    if (screen_.valid && ps.valid) {
+      plate_du_ = screen_.u - ps.u, plate_dv_ = screen_.v - ps.v;
+      plate_gain_ = std::clamp((std::max(ps.y - 16, 4) << 8) / std::max(screen_.y - 16, 4), 128, 512);
+    } else {
+      plate_du_ = plate_dv_ = 0, plate_gain_ = 256;
     }
-    if (start <= bx1) {
-      gaps[ng] = Run{start, bx1, y};
-      border[ng] = 1;
-      parent[ng] = ng;
-      ++ng;
-    }
-    std::int32_t i = prev_begin, j = cur_begin;
-    while (i < prev_end && j < ng) {
-      if (gaps[i].x1 < gaps[j].x0) {
-        ++i;
-      } else if (gaps[j].x1 < gaps[i].x0) {
-        ++j;
-      } else {
-        unite(parent, i, j);
-        if (gaps[i].x1 < gaps[j].x1)
-          ++i;
-        else
-          ++j;
-      }
-    }
-    prev_begin = cur_begin;
-    prev_end = ng;
   }
-  std::fill(area, area + ng, 0);
-  for (std::int32_t g = 0; g < ng; ++g) {
-    const std::int32_t root = find(parent, g);
-    parent[g] = root;
-    area[root] += gaps[g].x1 - gaps[g].x0 + 1;
-    border[root] = static_cast<std::uint8_t>(border[root] | border[g]);
+  // Bad exposure: nearly all black or saturated. No screen and no plate: nothing to key on.
+  const bool plate_used = plate_ && plate_state_ == PlateState::InUse;
+  if (dark_share_ > 0.9 || bright_share_ > 0.5 || (!screen_.valid && !plate_used)) {
+    out.status = SegmentStatus::BadFrame;
+    last_box_ = {};
+    return false;
   }
-
-  // Output.
-  std::uint8_t* m = out.mask.data.data();
-  for (std::int32_t k = 0; k < nk; ++k)
-    std::memset(m + static_cast<std::size_t>(runs[k].y) * w + runs[k].x0, 255,
-                runs[k].x1 - runs[k].x0 + 1);
-  int filled = 0;
-  for (std::int32_t g = 0; g < ng; ++g) {
-    const std::int32_t root = parent[g];
-    if (border[root] || area[root] > opt_.max_hole_pixels) continue;
-    const int len = gaps[g].x1 - gaps[g].x0 + 1;
-    std::memset(m + static_cast<std::size_t>(gaps[g].y) * w + gaps[g].x0, 255, len);
-    filled += len;
+  classify_blocks();
+  if (opt_.denoise)
+    majority(tmp_.data(), fg_.data(), cw_, ch_, 9);
+  else
+    for (std::size_t i = 0; i < fg_.size(); ++i) fg_[i] = tmp_[i] != 0;
+  const std::int32_t nr = label(fg_.data(), cw_, ch_);
+  const int min_blocks = std::max(1, opt_.min_person_pixels / 4);
+  std::int32_t best = nr ? choose(nr, 2) : -1;
+  if (best < 0 || area_[best] < min_blocks / 2) {
+    last_box_ = {};
+    return false;
   }
-  out.box = Rect{bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1};
-  out.area = kept_area + filled;
+  Box b;
+  const std::int32_t nk = keep(nr, best, b);
+  const int max_hole = opt_.max_hole_pixels / 4;
+  const std::int32_t ng = holes(nk, b, max_hole);
+  refine(f, nk, ng, max_hole, out);
+  if (out.area < opt_.min_person_pixels || out.area <= 0) {
+    std::memset(out.mask.data.data(), 0, out.mask.data.size());
+    out.area = 0, out.box = {};
+    last_box_ = {};
+    return false;
+  }
+  // A person filling the frame or touching every border cannot be matched.
+  const Rect& r = out.box;
+  const bool all_borders = r.x == 0 && r.y == 0 && r.x + r.width == w_ && r.y + r.height == h_;
+  if (all_borders || out.area * 10 > 6 * w_ * h_) {
+    std::memset(out.mask.data.data(), 0, out.mask.data.size());
+    out.area = 0, out.box = {};
+    out.status = SegmentStatus::BadFrame;
+    last_box_ = {};
+    return false;
+  }
+  out.status = SegmentStatus::Person;
+  last_box_ = out.box;
   return true;
 }
 
@@ -382,6 +938,17 @@ Rect mask_bounds(const Image8& mask) {
   }
   if (x1 < 0) return {};
   return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+double mask_iou(const Image8& a, const Image8& b) {
+  long inter = 0, uni = 0;
+  const std::size_t n = std::min(a.data.size(), b.data.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool x = a.data[i] != 0, y = b.data[i] != 0;
+    inter += x && y;
+    uni += x || y;
+  }
+  return uni ? static_cast<double>(inter) / static_cast<double>(uni) : 1.0;
 }
 
 }  // namespace posegraph

@@ -1,6 +1,12 @@
 #pragma once
 // Green-screen segmentation of one colour frame into the person's binary silhouette.
 // All scratch memory is allocated in the constructor; segment() never allocates or throws.
+//
+// The key is estimated from every frame itself (ScreenModel: the dominant chroma cluster,
+// border samples weighted up), decided on chroma direction and saturation in YCbCr with
+// hysteresis, optionally combined with a learned clean plate (algo/vision/plate.h). It works
+// at chroma resolution (2x2 blocks: what YUV420/NV12 carry natively) and refines the
+// silhouette's edge at full resolution.
 #include <cstdint>
 #include <vector>
 
@@ -8,52 +14,142 @@
 
 namespace posegraph {
 
+class CleanPlate;
+
 struct SegmentOptions {
-  // A pixel is background when its green dominance (G - max(R, B)) relative to its
-  // brightness exceeds this; ratios make the key robust to lighting gradients.
-  double green_ratio = 0.12;
-  int min_green = 12;           // and G - max(R,B) is at least this many grey levels
+  // Today's key (G - max(R, B) against brightness, largest blob), kept for comparison only.
+  bool legacy = false;
+  double green_ratio = 0.12;    // legacy: background when (G - max(R,B)) / (G + 1) exceeds this
+  int min_green = 12;           // legacy: and G - max(R,B) is at least this
+  // Chroma key, relative to the screen's own saturation s (chroma along the screen's direction
+  // per unit of luma, estimated per frame): sure background at >= sure_bg * s, sure person
+  // below sure_fg * s; between, the neighbours decide. Light clothing with a green cast has
+  // the screen's hue but a small fraction of its saturation (spill stays person); shadows and
+  // folds in the cloth are darker with the same saturation (they stay background).
+  double sure_bg = 0.55;
+  double sure_fg = 0.30;
+  double max_hue_deg = 30.0;    // chroma direction tolerance around the screen's hue
+  // Spill: a screen-hued pixel this many times brighter (Y - 16) than the screen's bright end
+  // (its 90th percentile) is not sure background / is sure person.
+  double spill_unsure = 1.2;
+  double spill_person = 1.5;
   int min_person_pixels = 400;  // smaller components are noise; none left -> no person
   int max_hole_pixels = 600;    // background islands inside the person up to this are filled
-  bool denoise = true;          // 3x3 majority filter before labelling (sensor noise, JPEG)
+  bool denoise = true;          // 3x3 majority (sure = 1, uncertain = 1/2) before labelling
+};
+
+enum class SegmentStatus : std::uint8_t {
+  Person,     // a person-like component was kept
+  NoPerson,   // the frame shows the scene without anybody
+  BadFrame,   // unusable: all black, saturated, no screen visible, person filling the frame
+  WrongFrame, // not the size or format this segmenter was made for
+};
+const char* segment_status_name(SegmentStatus s);
+
+// The screen's colour as estimated from one frame (YCbCr, BT.601 limited range).
+struct ScreenModel {
+  bool valid = false;
+  int u = 128, v = 128;     // mean chroma of the dominant cluster
+  int y = 0;                // its mean luma
+  double saturation = 0;    // |chroma along the screen direction| / (Y - 16), median
+  double coverage = 0;      // share of the samples in the cluster
 };
 
 struct Silhouette {
   Image8 mask;   // frame-sized, 255 = person, 0 = background (only the kept component)
   Rect box;      // bounding box of the mask; empty when no person was found
   int area = 0;  // person pixels
+  SegmentStatus status = SegmentStatus::NoPerson;
 };
+
+enum class PlateState : std::uint8_t { None, InUse, Invalid, Stale };
+const char* plate_state_name(PlateState s);
 
 class Segmenter {
  public:
   Segmenter(int width, int height, const SegmentOptions& opt = {});
-  // Returns false (and an empty box) when no person is in the frame, or when the frame size
-  // or format is not the one this segmenter was made for.
+  // Returns true when a person was found (out.status == Person). False with an empty box
+  // otherwise; out.status says why.
   bool segment(const FrameView& frame, Silhouette& out) noexcept;
   int width() const { return w_; }
   int height() const { return h_; }
+
+  // A clean plate of the empty scene (not owned; must outlive its use). Refused (false,
+  // plate_state() == Invalid) when its size differs from the segmenter's. nullptr: none.
+  bool set_plate(const CleanPlate* plate) noexcept;
+  PlateState plate_state() const { return plate_state_; }
+  // Regions that are never the person (furniture the plate cannot learn): 255 = ignore.
+  // Frame-sized, or refused (false).
+  bool set_ignore(const Image8& mask);
+  // The tracked person's box (e.g. the previous frame's): the component that continues it is
+  // kept rather than the largest. Empty: the previous frame's own result is used.
+  void set_hint(const Rect& box) noexcept { hint_ = box; }
+  const ScreenModel& screen() const { return screen_; }
 
  private:
   struct Run {
     std::int32_t x0, x1, y;  // inclusive span of one row
   };
-  void key_rows(const FrameView& frame, std::uint8_t* key) noexcept;
-  void majority() noexcept;
+  struct Box {
+    std::int32_t x0, y0, x1, y1;
+  };
+  void legacy_key(const FrameView& frame, std::uint8_t* key) noexcept;
+  void block_planes(const FrameView& frame) noexcept;
+  void estimate_screen() noexcept;
+  void classify_blocks() noexcept;
+  void majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept;
+  std::int32_t label(const std::uint8_t* grid, int gw, int gh) noexcept;
+  std::int32_t choose(std::int32_t nr, int scale) noexcept;
+  std::int32_t keep(std::int32_t nr, std::int32_t best, Box& box) noexcept;
+  std::int32_t holes(std::int32_t nk, const Box& box, int max_hole) noexcept;
+  int pixel_class(const FrameView& f, int x, int y) const noexcept;
+  int key_class(int y, int u, int v) const noexcept;
+  bool key_leans_screen(int y, int u, int v) const noexcept;
+  int plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept;
+  void refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int max_hole, Silhouette& out) noexcept;
 
-  int w_, h_;
-  int stride_ = 0;  // padded row stride of fg_/tmp_ (one border pixel each side, SWAR slack)
+  int w_, h_, cw_, ch_;
+  int stride_ = 0;   // padded row stride of the grids (one border cell each side, SWAR slack)
   SegmentOptions opt_;
-  std::int16_t green_max_[256] = {};      // background iff max(R, B) <= green_max_[G]
-  std::vector<std::uint8_t> fg_, tmp_;    // 0/1 per pixel, (h + 2) x stride_, replicated border
-  std::vector<Run> runs_, gaps_;          // foreground runs; background gaps inside the box
-  std::vector<std::int32_t> parent_;      // union-find over runs, then over gaps
-  std::vector<std::int32_t> area_;        // pixels per union-find root
-  std::vector<std::uint8_t> border_;      // gap component touches the box border
-  std::vector<std::int16_t> y_max_;       // YUV: luma ceiling per chroma sample, -1 = never key
-  std::vector<std::int16_t> uv_ceiling_;  // YUV: luma ceiling by (U << 8 | V), 64 Ki entries
+  std::int16_t green_max_[256] = {};  // legacy: background iff max(R, B) <= green_max_[G]
+  std::vector<std::int16_t> y_max_;       // legacy YUV: luma ceiling per chroma sample
+  std::vector<std::int16_t> uv_ceiling_;  // legacy YUV: luma ceiling by (U << 8 | V)
+  std::vector<std::uint8_t> fg_, tmp_;  // 0/1/2 per cell, (rows + 2) x stride_, border ring
+  std::vector<std::uint8_t> by_, bu_, bv_;  // per 2x2 block: mean luma, chroma
+  std::vector<std::uint16_t> rowsum_;        // BGR: two rows added (3 * w + 3)
+  std::vector<std::uint8_t> ignore_;        // per block: 1 = ignore
+  bool have_ignore_ = false;
+  std::vector<Run> runs_, gaps_;
+  std::vector<std::int32_t> parent_, area_;
+  std::vector<Box> boxes_;
+  std::vector<std::uint8_t> border_;
+  std::vector<std::uint16_t> hist_;  // screen estimation: 32 x 32 chroma histogram
+  std::vector<std::int16_t> samples_;  // (u, v, y) triples of the sampled blocks
+  ScreenModel screen_;
+  int frame_y_ = 0;
+  double dark_share_ = 0, bright_share_ = 0;
+  // Per-frame key constants (fixed point, from screen_).
+  std::int32_t ku_ = 0, kv_ = 0;          // screen chroma direction, |k| = 256
+  std::int32_t thr_bg_ = 0, thr_fg_ = 0;  // along * 256 >= thr * (Y - 16)
+  std::int32_t tan_ = 0, tan2_ = 0;       // |perp| * 256 <= tan * along
+  std::int32_t min_along_ = 0;
+  int y_unsure_ = 255, y_person_ = 255;
+  const CleanPlate* plate_ = nullptr;
+  PlateState plate_state_ = PlateState::None;
+  std::int32_t plate_du_ = 0, plate_dv_ = 0, plate_gain_ = 256;  // live vs plate screen
+  Rect hint_, last_box_;
 };
 
 // Bounding box of the non-zero pixels of a mask (empty if none).
 Rect mask_bounds(const Image8& mask);
+// Intersection over union of the non-zero pixels of two same-sized masks (1 when both empty).
+double mask_iou(const Image8& a, const Image8& b);
+
+// BT.601 limited-range YCbCr of one BGR pixel (OpenCV's BGR2YUV_I420 integer formulas).
+inline void bgr_to_ycbcr(int b, int g, int r, int& y, int& u, int& v) {
+  y = 16 + ((66 * r + 129 * g + 25 * b + 128) >> 8);
+  u = 128 + ((-38 * r - 74 * g + 112 * b + 128) >> 8);
+  v = 128 + ((112 * r - 94 * g - 18 * b + 128) >> 8);
+}
 
 }  // namespace posegraph
