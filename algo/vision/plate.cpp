@@ -74,7 +74,7 @@ Result<CleanPlate> CleanPlate::load(const std::string& path, int expect_w, int e
   std::ifstream f(path, std::ios::binary);
   if (!f) return Error{path + ": cannot open"};
   const std::vector<std::uint8_t> b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  constexpr std::size_t kHeader = 8 + 4 * 10;
+  constexpr std::size_t kHeader = 8 + 4 * 9;
   if (b.size() < kHeader + 4 || std::memcmp(b.data(), kMagic, 8) != 0)
     return Error{path + ": not a clean plate file (bad magic or too short)"};
   const std::uint32_t version = get32(b.data() + 8);

@@ -5,7 +5,7 @@
 // or exposure change). The segmenter combines it with the chroma key (segment.h).
 //
 // File (little-endian): "PGPLATE1", u32 version, u32 width, u32 height, u32 frames,
-// i32 screen u, v, y, f32 screen saturation, then the planes y_mean, y_spread (w x h),
+// i32 screen u, v, y, f32 screen saturation, u32 screen valid, then the planes y_mean, y_spread (w x h),
 // u_mean, v_mean, c_spread (cw x ch, cw = (w + 1) / 2), then u32 FNV-1a of everything before.
 #include <cstdint>
 #include <string>

@@ -328,7 +328,9 @@ void Segmenter::estimate_screen() noexcept {
         dark += y < 28;
         bright += y > 240;
         const int chroma = std::abs(u - 128) + std::abs(v - 128);
-        if (y >= 24 && y <= 240 && chroma >= 8) {
+        // Keying screens are green or blue: Cr below neutral. Skin, red, orange, magenta and
+        // grey never are, however much of the frame they fill.
+        if (y >= 24 && y <= 240 && chroma >= 8 && v <= 124) {
           const int weight = edge ? 3 : 1;
           hist_[(u >> 3) * kHistBins + (v >> 3)] = static_cast<std::uint16_t>(hist_[(u >> 3) * kHistBins + (v >> 3)] + weight);
           s[3 * ns] = static_cast<std::int16_t>(u), s[3 * ns + 1] = static_cast<std::int16_t>(v),
@@ -880,6 +882,9 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     if (screen_.valid && ps.valid) {
       plate_du_ = screen_.u - ps.u, plate_dv_ = screen_.v - ps.v;
       plate_gain_ = std::clamp((std::max(ps.y - 16, 4) << 8) / std::max(screen_.y - 16, 4), 128, 512);
+      // More than a white-balance or exposure change: another screen colour or lighting.
+      if (std::abs(plate_du_) + std::abs(plate_dv_) > 24 || plate_gain_ < 160 || plate_gain_ > 420)
+        plate_state_ = PlateState::Stale;
     } else {
       plate_du_ = plate_dv_ = 0, plate_gain_ = 256;
     }

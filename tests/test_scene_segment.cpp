@@ -1,0 +1,240 @@
+// The segmenter on the harder studio scenes (offline/scene.h), bad frames and the clean plate.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "algo/offline/render.h"
+#include "algo/offline/scene.h"
+#include "algo/vision/plate.h"
+#include "algo/vision/segment.h"
+#include "test_body.h"
+
+using namespace posegraph;
+
+namespace {
+
+class SceneTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const Skeleton s = test::cmu_person(false);
+    const BodyModel model(s);
+    SilhouetteRenderer(model, CameraModel{}).render(test::rest_points(s), mask, &parts);
+    box = mask_bounds(mask);
+    chair = Rect{box.x + box.width / 2 + box.height / 12, box.y + box.height / 2, box.height / 4, box.height / 2};
+  }
+  CleanPlate plate_of(const SceneOptions& so) {
+    PlateBuilder pb(640, 480);
+    Image8 empty(640, 480, 1, 0), bgr, t;
+    for (unsigned k = 0; k < 3; ++k) {
+      SceneOptions e = so;
+      e.seed = 100 + k;
+      compose_scene(empty, nullptr, e, bgr, t);
+      EXPECT_TRUE(pb.add(bgr.view_bgr()));
+    }
+    auto p = pb.finish();
+    EXPECT_TRUE(p.ok());
+    return std::move(p).value();
+  }
+  Image8 mask, parts, frame, truth;
+  Rect box, chair;
+};
+
+std::string temp_path(const char* name) {
+  return (std::filesystem::temp_directory_path() / (std::string("posegraph_") + name)).string();
+}
+
+}  // namespace
+
+TEST_F(SceneTest, ShadowsFoldsAndMarkersStayBackground) {
+  SceneOptions so;
+  so.shadow = 0.6, so.wrinkles = 0.35, so.markers = true;
+  compose_scene(mask, &parts, so, frame, truth);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::Person);
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.95);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  ASSERT_TRUE(seg.segment(nv.view(), sil));
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.95);
+}
+
+TEST_F(SceneTest, LightClothingWithSpillStaysPerson) {
+  SceneOptions so;
+  so.light_clothes = true, so.spill = 0.15;
+  compose_scene(mask, &parts, so, frame, truth);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  const double fresh = mask_iou(sil.mask, truth);
+  SegmentOptions lo;
+  lo.legacy = true;
+  Segmenter old(640, 480, lo);
+  old.segment(frame.view_bgr(), sil);
+  const double legacy = mask_iou(sil.mask, truth);
+  EXPECT_GE(fresh, 0.9);
+  EXPECT_GT(fresh, legacy + 0.1);
+}
+
+TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {
+  for (int k = 0; k < 2; ++k) {
+    SceneOptions so;
+    if (k == 0) {
+      so.screen_gain = 0.35;
+    } else {
+      so.screen_bgr[0] = 120, so.screen_bgr[1] = 150, so.screen_bgr[2] = 45;
+    }
+    compose_scene(mask, &parts, so, frame, truth);
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    ASSERT_TRUE(seg.segment(frame.view_bgr(), sil)) << k;
+    EXPECT_TRUE(seg.screen().valid);
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << k;
+  }
+}
+
+TEST_F(SceneTest, PlateRemovesTheChairTheKeyKeeps) {
+  SceneOptions so;
+  so.prop = chair;
+  compose_scene(mask, &parts, so, frame, truth);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  const double without = mask_iou(sil.mask, truth);
+  EXPECT_LT(without, 0.95);  // the chair touches the leg: one component
+  const CleanPlate plate = plate_of(so);
+  ASSERT_TRUE(seg.set_plate(&plate));
+  EXPECT_EQ(seg.plate_state(), PlateState::InUse);
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(seg.plate_state(), PlateState::InUse);
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.97);
+  // Under another white balance the plate still applies.
+  so.wb_bgr[0] = 1.15, so.wb_bgr[2] = 0.85;
+  compose_scene(mask, &parts, so, frame, truth);
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(seg.plate_state(), PlateState::InUse);
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.95);
+}
+
+TEST_F(SceneTest, IgnoreRegionsAreNeverThePerson) {
+  SceneOptions so;
+  so.prop = chair;
+  compose_scene(mask, &parts, so, frame, truth);
+  Image8 ignore(640, 480, 1, 0);
+  // The chair's back and the part of its seat clear of the person.
+  for (int y = chair.y; y < chair.y + chair.height; ++y)
+    for (int x = chair.x; x < chair.x + chair.width; ++x)
+      if (!truth.row(y)[x] && x > chair.x + 6) ignore.row(y)[x] = 255;
+  Segmenter seg(640, 480);
+  ASSERT_TRUE(seg.set_ignore(ignore));
+  EXPECT_FALSE(seg.set_ignore(Image8(320, 240, 1)));
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  for (std::size_t i = 0; i < ignore.data.size(); ++i) {
+    if (ignore.data[i]) {
+      ASSERT_EQ(sil.mask.data[i], 0) << i;
+    }
+  }
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.95);
+}
+
+TEST_F(SceneTest, StalePlateIsReportedAndNotUsed) {
+  // A plate of another scene altogether (the screen was relit blue, or the camera points
+  // elsewhere): the key sees screen where the plate expects something else.
+  SceneOptions blue;
+  blue.screen_bgr[0] = 190, blue.screen_bgr[1] = 90, blue.screen_bgr[2] = 35;
+  blue.prop = Rect{40, 200, 160, 260};
+  const CleanPlate wrong = plate_of(blue);
+  compose_scene(mask, &parts, SceneOptions{}, frame, truth);
+  Segmenter seg(640, 480);
+  ASSERT_TRUE(seg.set_plate(&wrong));
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(seg.plate_state(), PlateState::Stale);
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.95);  // the key alone
+  // The right plate again: in use.
+  const CleanPlate right = plate_of(SceneOptions{});
+  ASSERT_TRUE(seg.set_plate(&right));
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(seg.plate_state(), PlateState::InUse);
+}
+
+TEST_F(SceneTest, BadFramesHaveAClearStatus) {
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  Image8 black(640, 480, 3, 3), white(640, 480, 3, 255);
+  EXPECT_FALSE(seg.segment(black.view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::BadFrame);
+  EXPECT_FALSE(seg.segment(white.view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::BadFrame);
+  Image8 empty(640, 480, 1, 0);
+  compose_scene(empty, nullptr, SceneOptions{}, frame, truth);
+  EXPECT_FALSE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::NoPerson);
+  // Somebody right in front of the lens: only a thin strip of screen at the left edge.
+  Image8 full(640, 480, 1, 255);
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 60; ++x) full.row(y)[x] = 0;
+  compose_scene(full, nullptr, SceneOptions{}, frame, truth);
+  EXPECT_FALSE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::BadFrame);
+  EXPECT_TRUE(sil.box.empty());
+  EXPECT_FALSE(seg.segment(Image8(320, 240, 3).view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::WrongFrame);
+  // A plate of another size is refused.
+  PlateBuilder pb(320, 240);
+  Image8 small(320, 240, 1, 0), sbgr;
+  compose_scene(small, nullptr, SceneOptions{}, sbgr, truth);
+  ASSERT_TRUE(pb.add(sbgr.view_bgr()));
+  const CleanPlate p = pb.finish().value();
+  EXPECT_FALSE(seg.set_plate(&p));
+  EXPECT_EQ(seg.plate_state(), PlateState::Invalid);
+}
+
+TEST_F(SceneTest, PlateFileRoundTripAndChecks) {
+  const CleanPlate plate = plate_of(SceneOptions{});
+  const std::string path = temp_path("plate.pgplate");
+  const Status saved = plate.save(path);
+  ASSERT_TRUE(saved.ok()) << saved.error();
+  auto back = CleanPlate::load(path, 640, 480);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->width(), 640);
+  EXPECT_EQ(back->frames(), 3);
+  EXPECT_EQ(std::vector<std::uint8_t>(back->y_mean(), back->y_mean() + 640 * 480),
+            std::vector<std::uint8_t>(plate.y_mean(), plate.y_mean() + 640 * 480));
+  EXPECT_EQ(back->screen().u, plate.screen().u);
+  auto wrong_size = CleanPlate::load(path, 320, 240);
+  ASSERT_FALSE(wrong_size.ok());
+  EXPECT_NE(wrong_size.error().find(path), std::string::npos);
+  EXPECT_NE(wrong_size.error().find("640x480"), std::string::npos);
+  // Another version, a flipped byte, a truncated file.
+  std::vector<char> bytes;
+  {
+    std::ifstream f(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  auto write = [&](const std::vector<char>& b) {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(b.data(), static_cast<std::streamsize>(b.size()));
+  };
+  std::vector<char> v = bytes;
+  v[8] = 2;
+  write(v);
+  auto r = CleanPlate::load(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("version 2"), std::string::npos);
+  v = bytes;
+  v[1000] ^= 1;
+  write(v);
+  r = CleanPlate::load(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("checksum"), std::string::npos);
+  v.assign(bytes.begin(), bytes.begin() + 5000);
+  write(v);
+  EXPECT_FALSE(CleanPlate::load(path).ok());
+  std::remove(path.c_str());
+  EXPECT_FALSE(CleanPlate::load(path).ok());
+}
