@@ -23,7 +23,8 @@
 #include "algo/offline/build.h"
 #include "algo/offline/clip_renderer.h"
 #include "daemon/daemon.h"
-#include "daemon/log.h"
+#include "daemon/mock/recording_notifier.h"
+#include "hal/log/log.h"
 #include "hal/mock/mock_camera.h"
 #include "hal/system/system_clock.h"
 

@@ -61,6 +61,7 @@ class Table {
       return fail(*n, key, std::to_string(v) + " is out of range " + std::to_string(lo) + ".." + std::to_string(hi));
     out = static_cast<int>(v);
   }
+  void integer(const std::string& key, int& out, const IntLimit& limit) { integer(key, out, limit.lo, limit.hi); }
   void number(const std::string& key, double& out, double lo, double hi) {
     const toml::node* n = get(key);
     if (!n) return;
@@ -154,11 +155,11 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   Table mb(top.sub("modbus"), "modbus.", name, err);
   mb.boolean("enabled", c.modbus_enabled);
   mb.str("bind", c.modbus_bind);
-  mb.integer("port", c.modbus_port, 1, 65535);
-  mb.integer("unit_id", c.unit_id, 0, 255);
+  mb.integer("port", c.modbus_port, modbus_limits::kPort);
+  mb.integer("unit_id", c.unit_id, modbus_limits::kUnitId);
   mb.strings("allow", c.allow);
-  mb.integer("max_clients", c.max_clients, 1, 256);
-  mb.integer("idle_timeout_ms", c.idle_timeout_ms, 100, 86400000);
+  mb.integer("max_clients", c.max_clients, modbus_limits::kMaxClients);
+  mb.integer("idle_timeout_ms", c.idle_timeout_ms, modbus_limits::kIdleTimeoutMs);
   mb.boolean("allow_writes", c.allow_writes);
   mb.strings("joints", c.joints);
   mb.boolean("floats", c.floats);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "algo/core/result.h"
+#include "daemon/modbus/limits.h"
 
 namespace posegraph::daemon {
 
@@ -37,14 +38,14 @@ struct DaemonConfig {
   int lost_frames = 8;
   int queue_depth = 4;
 
-  // [modbus]
   bool modbus_enabled = true;
-  std::string modbus_bind = "0.0.0.0";
-  int modbus_port = 502;
-  int unit_id = 1;
+  // [modbus]: defaults and ranges in daemon/modbus/limits.h, shared with ModbusServerConfig.
+  std::string modbus_bind = modbus_limits::kBind;
+  int modbus_port = modbus_limits::kPort.def;
+  int unit_id = modbus_limits::kUnitId.def;
   std::vector<std::string> allow;
-  int max_clients = 16;
-  int idle_timeout_ms = 60000;
+  int max_clients = modbus_limits::kMaxClients.def;
+  int idle_timeout_ms = modbus_limits::kIdleTimeoutMs.def;
   bool allow_writes = false;
   std::vector<std::string> joints;  // empty = the major joints
   bool floats = false;

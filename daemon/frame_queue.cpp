@@ -2,13 +2,19 @@
 
 #include <cstring>
 
-namespace posegraph::daemon {
+#include "hal/system/system_clock.h"
 
-FrameQueue::FrameQueue(int depth, int width, int height)
+namespace posegraph::daemon {
+namespace {
+const hal::SystemClock kSystemClock;
+}
+
+FrameQueue::FrameQueue(int depth, int width, int height, const hal::Clock* clock)
     : depth_(depth),
       slots_(static_cast<std::size_t>(depth + 2)),
       state_(static_cast<std::size_t>(depth + 2), State::Free),
       fifo_(static_cast<std::size_t>(depth)),
+      clock_(clock ? *clock : kSystemClock),
       capacity_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
   for (QueuedFrame& s : slots_) s.data.resize(capacity_);
 }
@@ -96,8 +102,15 @@ bool FrameQueue::push(const hal::Frame& f, bool lossless, const std::atomic<bool
 }
 
 QueuedFrame* FrameQueue::pop(std::chrono::milliseconds timeout) {
+  const std::uint64_t deadline =
+      clock_.now_ns() + static_cast<std::uint64_t>(std::chrono::nanoseconds(timeout).count());
   std::unique_lock lock(mu_);
-  if (!cv_.wait_for(lock, timeout, [&] { return count_ > 0; })) return nullptr;
+  while (count_ == 0 && !kicked_) {
+    const bool woken = clock_.wait_until(lock, cv_, deadline);
+    if (!woken && (count_ == 0 || clock_.now_ns() < deadline)) break;  // timed out
+  }
+  kicked_ = false;
+  if (count_ == 0) return nullptr;
   const int slot = fifo_[static_cast<std::size_t>(head_)];
   head_ = (head_ + 1) % depth_;
   --count_;
@@ -111,6 +124,14 @@ void FrameQueue::done(QueuedFrame* f) {
   if (!f) return;
   std::lock_guard lock(mu_);
   state_[static_cast<std::size_t>(f - slots_.data())] = State::Free;
+}
+
+void FrameQueue::kick() {
+  {
+    std::lock_guard lock(mu_);
+    kicked_ = true;
+  }
+  cv_.notify_all();
 }
 
 void FrameQueue::wake() { cv_.notify_all(); }

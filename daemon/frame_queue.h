@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "hal/camera.h"
+#include "hal/clock.h"
 
 namespace posegraph::daemon {
 
@@ -23,14 +24,17 @@ struct QueuedFrame {
 
 class FrameQueue {
  public:
-  FrameQueue(int depth, int width, int height);
+  // Waits are on `clock` (nullptr: the system clock), which must outlive the queue.
+  FrameQueue(int depth, int width, int height, const hal::Clock* clock = nullptr);
 
   // Capture side. Returns false (frame not queued) when the frame's size or format cannot be
   // held, or when `stop` was raised while waiting in lossless mode.
   bool push(const hal::Frame& f, bool lossless, const std::atomic<bool>& stop);
-  // Vision side: the oldest frame, or nullptr after `timeout`. Hand it back with done().
+  // Vision side: the oldest frame, or nullptr after `timeout` on the clock or once kick()ed.
+  // Hand it back with done().
   QueuedFrame* pop(std::chrono::milliseconds timeout);
   void done(QueuedFrame* f);
+  void kick();  // the next (or a waiting) pop() returns at once, frame or not: news to publish
   void wake();  // wakes both sides (shutdown)
 
   std::uint64_t dropped() const { return dropped_.load(); }
@@ -44,6 +48,8 @@ class FrameQueue {
   std::vector<State> state_;
   std::vector<int> fifo_;  // ring of queued slot indices
   int head_ = 0, count_ = 0;
+  bool kicked_ = false;
+  const hal::Clock& clock_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::atomic<std::uint64_t> dropped_{0};

@@ -1,21 +1,22 @@
-// posegraphd: the capture daemon. This is the one place that chooses backends and assembles
-// the daemon; everything else receives its parts by reference.
+// posegraphd: the capture daemon. Parses its arguments, loads and checks the configuration and
+// the graph, and assembles the daemon from the backends backends.cpp makes; everything else
+// receives its parts by reference.
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 #include <string>
 
 #include "algo/graph/graph.h"
-#include "config.h"
-#include "daemon.h"
-#include "hal/file/file_camera.h"
-#include "hal/gpiod/gpiod_gpio.h"
-#include "hal/libcamera/libcamera_camera.h"
+#include "daemon/backends.h"
+#include "daemon/config.h"
+#include "daemon/daemon.h"
+#include "daemon/joint_map.h"
+#include "daemon/notify.h"
+#include "hal/log/log.h"
 #include "hal/system/system_clock.h"
-#include "log.h"
-#include "notify.h"
 
 using namespace posegraph;
 using namespace posegraph::daemon;
@@ -23,15 +24,7 @@ using namespace posegraph::daemon;
 namespace {
 
 constexpr const char* kDefaultConfig = POSEGRAPH_SYSCONFDIR "/posegraph/posegraphd.toml";
-
-void usage(std::FILE* to) {
-  std::fprintf(to,
-               "usage: posegraphd [--config FILE]     run the daemon (default %s)\n"
-               "       posegraphd --check-config FILE check a configuration and its graph, then exit\n"
-               "       posegraphd --version\n"
-               "exit codes: 0 clean stop, 1 failure at start, 78 configuration error\n",
-               kDefaultConfig);
-}
+constexpr int kExitUsage = 2;
 
 // Loads the configuration and the graph it names, and checks one against the other.
 struct Loaded {
@@ -51,42 +44,51 @@ int load(const std::string& path, Loaded& out) {
     return kExitConfig;
   }
   out.graph = std::move(g).value();
-  const CameraModel& gc = out.graph.camera();
-  if (gc.width != out.cfg.width || gc.height != out.cfg.height) {
-    std::fprintf(stderr,
-                 "posegraphd: configuration error: %s: camera.width/height %dx%d differ from the graph's camera %dx%d\n",
-                 path.c_str(), out.cfg.width, out.cfg.height, gc.width, gc.height);
+  if (auto jm = check_against_graph(out.cfg, out.graph); !jm) {
+    std::fprintf(stderr, "posegraphd: configuration error: %s\n", jm.error().c_str());
     return kExitConfig;
   }
-  if (auto jm = resolve_joints(out.graph.skeleton(), out.cfg.joints); !jm) {
-    std::fprintf(stderr, "posegraphd: configuration error: %s: %s\n", path.c_str(), jm.error().c_str());
-    return kExitConfig;
+  return 0;
+}
+
+int run(const Loaded& l, sigset_t& sigs) {
+  hal::SystemClock clock;
+  std::unique_ptr<hal::Camera> camera = make_camera(l.cfg, clock);
+  std::unique_ptr<hal::Gpio> gpio = make_gpio(l.cfg);
+  SystemdNotifier notifier;
+  Daemon d(l.cfg, DaemonParts{l.graph, *camera, gpio.get(), clock, notifier});
+  if (Status s = d.start(); !s) {
+    log(LogLevel::Error, "daemon", "%s", s.error().c_str());
+    return 1;
   }
+  int sig = 0;
+  while (sigwait(&sigs, &sig) != 0) {
+  }
+  log(LogLevel::Info, "daemon", "%s: stopping", strsignal(sig));
+  d.stop();
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config = kDefaultConfig;
-  bool check = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if ((a == "--config" || a == "-c" || a == "--check-config") && i + 1 < argc) {
-      check = check || a == "--check-config";
-      config = argv[++i];
-    } else if (a == "--version") {
-      std::printf("posegraphd %s\n", POSEGRAPH_VERSION);
-      return 0;
-    } else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else {
-      std::fprintf(stderr, "posegraphd: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
+  CLI::App app{"posegraphd: the posegraph capture daemon (camera -> pose -> Modbus/TCP, GPIO)"};
+  app.footer("exit codes: 0 clean stop, 1 failure at start, 2 bad arguments, 78 configuration error");
+  std::string config = kDefaultConfig, check_config;
+  app.add_option("-c,--config", config, "run the daemon with this configuration")
+      ->type_name("FILE")
+      ->capture_default_str();
+  app.add_option("--check-config", check_config, "check a configuration and its graph, then exit")
+      ->type_name("FILE");
+  app.set_version_flag("--version", std::string("posegraphd ") + POSEGRAPH_VERSION);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);  // prints help, the version or the error
+    return rc == 0 ? 0 : kExitUsage;
   }
+  const bool check = !check_config.empty();
+  if (check) config = check_config;
 
   // Signals are taken synchronously by the main thread; every thread started later inherits
   // the mask. Modbus peers that vanish must not kill us with SIGPIPE.
@@ -109,45 +111,12 @@ int main(int argc, char** argv) {
   LogLevel level = LogLevel::Info;
   parse_log_level(l.cfg.log_level.c_str(), level);
   set_log_level(level);
+  use_journal_prefixes_if_journal();  // "<4>..." priorities when stderr is the journal
 
   try {
-    hal::SystemClock clock;
-    std::unique_ptr<hal::Camera> camera;
-    if (l.cfg.camera_backend == "file") {
-      hal::FileCameraOptions fo;
-      fo.path = l.cfg.file_path;
-      fo.loop = l.cfg.file_loop;
-      fo.realtime = l.cfg.file_realtime;
-      fo.fps = l.cfg.fps;
-      fo.clock = &clock;
-      camera = std::make_unique<hal::FileCamera>(fo);
-    } else {
-      camera = hal::make_libcamera_camera();
-    }
-    std::unique_ptr<hal::Gpio> gpio;
-    if (l.cfg.gpio_backend == "gpiod") {
-      hal::GpiodConfig gc;
-      gc.chip = l.cfg.gpio_chip;
-      gc.offsets = l.cfg.line_offsets;
-      gc.active_low = l.cfg.line_active_low;
-      gc.input_offset = l.cfg.reacquire_offset;
-      gc.input_active_low = l.cfg.reacquire_active_low;
-      gpio = hal::make_gpiod_gpio(gc);
-    }
-    SystemdNotifier notifier;
-    Daemon d(l.cfg, DaemonParts{l.graph, *camera, gpio.get(), clock, notifier});
-    if (Status s = d.start(); !s) {
-      log(LogLevel::Error, "daemon", "%s", s.error().c_str());
-      return 1;
-    }
-    int sig = 0;
-    while (sigwait(&sigs, &sig) != 0) {
-    }
-    log(LogLevel::Info, "daemon", "%s: stopping", strsignal(sig));
-    d.stop();
+    return run(l, sigs);
   } catch (const std::exception& e) {  // only start-up can throw (e.g. out of memory)
     log(LogLevel::Error, "daemon", "%s", e.what());
     return 1;
   }
-  return 0;
 }

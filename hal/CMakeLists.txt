@@ -1,16 +1,21 @@
+# posegraph_log: the one logger (hal/log/log.h), at the bottom: hal, daemon and modbus use it.
+add_library(posegraph_log STATIC log/log.cpp)
+target_include_directories(posegraph_log PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posegraph_log PRIVATE posegraph_flags)
+set_target_properties(posegraph_log PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # posegraph_hal: the hardware roles (hal/*.h) and their backends, each a sibling folder.
 # libcamera and libgpiod are optional: without them make_libcamera_camera()/make_gpiod_gpio()
 # build as stubs that report "built without ..." (libcamera_supported()/gpiod_supported()).
 # So is OpenCV in a cross build (the file camera, below).
 add_library(posegraph_hal STATIC
   hal.cpp
+  clock.cpp
   system/system_clock.cpp
-  mock/mock_camera.cpp
-  mock/mock_gpio.cpp
 )
 target_include_directories(posegraph_hal PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_hal
-  PUBLIC posegraph_core Threads::Threads
+  PUBLIC posegraph_core posegraph_log Threads::Threads
   PRIVATE posegraph_flags)
 set_target_properties(posegraph_hal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -39,4 +44,10 @@ if(TARGET PkgConfig::LIBGPIOD)
 else()
   message(STATUS "posegraph_hal: libgpiod not found, the gpiod backend is a stub")
   target_sources(posegraph_hal PRIVATE gpiod/gpiod_gpio_stub.cpp)
+endif()
+
+# The doubles for tests and benchmarks (hal/mock/): a test-only library, never linked into
+# posegraph_hal or posegraphd.
+if(POSEGRAPH_BUILD_TESTS OR POSEGRAPH_BUILD_BENCH)
+  add_subdirectory(mock)
 endif()

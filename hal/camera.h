@@ -47,6 +47,10 @@ class Camera {
   // A readable description of the last error (device, reason), for logs and STATUS=.
   virtual std::string message() const = 0;
   virtual const char* backend_name() const = 0;
+  // A camera whose frames wait for their consumer (a recording replayed as fast as it is
+  // processed): the daemon then hands every frame over, making the camera wait, instead of
+  // dropping the oldest. Live cameras cannot wait: false.
+  virtual bool lossless() const { return false; }
 };
 
 }  // namespace posegraph::hal

@@ -13,7 +13,8 @@
 #include "algo/offline/clip_renderer.h"
 #include "algo/track/frame_pipeline.h"
 #include "daemon/daemon.h"
-#include "daemon/registers.h"
+#include "daemon/mock/recording_notifier.h"
+#include "daemon/modbus/registers.h"
 #include "hal/mock/mock_camera.h"
 #include "hal/mock/mock_clock.h"
 #include "hal/mock/mock_gpio.h"
@@ -243,7 +244,7 @@ TEST(Daemon, CameraDisconnectAndMissingCameraAreRetried) {
   hal::MockCamera cam(clock);
   RecordingNotifier notes;
   DaemonConfig cfg = base_config(0);
-  // Long enough that the fault is published (the vision loop wakes at least every 100 ms).
+  // Long enough that the fault is seen (the back-off is in clock time, which the test moves).
   cfg.retry_initial_ms = 300;
   cfg.retry_max_ms = 600;
   for (const Image8& f : w.frames) cam.queue_frame(f);
@@ -252,10 +253,12 @@ TEST(Daemon, CameraDisconnectAndMissingCameraAreRetried) {
   ASSERT_TRUE(d.start().ok());
   ASSERT_TRUE(eventually([&] { return d.snapshots().read().error == ErrorCode::NoCamera; }));
   EXPECT_TRUE(d.snapshots().read().status & kStatusFault);
-  ASSERT_TRUE(eventually([&] { return d.snapshots().read().status & kStatusReady; }));
+  // The back-off is in clock time: the test moves the clock while it waits.
+  auto tick = [&] { clock.advance(std::chrono::milliseconds(10)); };
+  ASSERT_TRUE(eventually([&] { return tick(), d.snapshots().read().status & kStatusReady; }));
   EXPECT_EQ(cam.starts(), 1);
   cam.disconnect();
-  ASSERT_TRUE(eventually([&] { return cam.starts() == 2 && (d.snapshots().read().status & kStatusReady); }));
+  ASSERT_TRUE(eventually([&] { return tick(), cam.starts() == 2 && (d.snapshots().read().status & kStatusReady); }));
   d.stop();
 }
 

@@ -2,7 +2,7 @@
 // snapshot, exceptions, writes, unit ids, the allow list, max_clients, idle/garbage/slow clients
 // and many clients at once. Servers bind 127.0.0.1 port 0 (a free port), so tests can run in
 // parallel. Every client wait is bounded (kTimeoutMs); no assertion depends on speed.
-#include "daemon/modbus_server.h"
+#include "daemon/modbus/server.h"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -67,6 +67,7 @@ class Harness {
 
 ModbusServerConfig make_config(int joints, bool floats) {
   ModbusServerConfig cfg;
+  cfg.bind = "127.0.0.1";  // the default is the configuration's, all interfaces
   cfg.layout.joint_count = joints;
   cfg.layout.floats = floats;
   cfg.idle_timeout_ms = 10000;
@@ -239,6 +240,7 @@ TEST(ModbusServer, StartErrorsNameTheAddressAndTheReason) {
   SnapshotStore store;
   ControlRequests control;
   ModbusServerConfig cfg;
+  cfg.bind = "127.0.0.1";
   cfg.port = 0;
   ModbusServer first(cfg, store, control);
   ASSERT_TRUE(first.start().ok());
@@ -255,6 +257,7 @@ TEST(ModbusServer, StartErrorsNameTheAddressAndTheReason) {
 
   auto start_error = [&](const std::function<void(ModbusServerConfig&)>& edit) {
     ModbusServerConfig c;
+    c.bind = "127.0.0.1";
     c.port = 0;
     edit(c);
     ModbusServer m(c, store, control);

@@ -24,7 +24,7 @@
 #include "algo/offline/build.h"
 #include "algo/offline/clip_renderer.h"
 #include "daemon/config.h"
-#include "daemon/registers.h"
+#include "daemon/modbus/registers.h"
 #include "daemon/snapshot.h"
 #include "test_support.h"
 

@@ -1,7 +1,7 @@
 // The Modbus register map: every field of the pose block, the 32-bit and float word orders,
 // angle rounding/normalisation, the tearing check and the control block. Expected values are
 // written out by hand (not decoded with the code under test).
-#include "daemon/registers.h"
+#include "daemon/modbus/registers.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,6 @@
 #pragma once
-// An owned file descriptor, closed on destruction.
+// An owned file descriptor, closed on destruction. The one fd wrapper (hal backends and the
+// Modbus server).
 #include <unistd.h>
 
 #include <utility>
@@ -14,8 +15,7 @@ class UniqueFd {
   UniqueFd(UniqueFd&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
   UniqueFd& operator=(UniqueFd&& o) noexcept {
     if (this != &o) {
-      reset();
-      fd_ = std::exchange(o.fd_, -1);
+      reset(std::exchange(o.fd_, -1));
     }
     return *this;
   }
@@ -24,9 +24,9 @@ class UniqueFd {
 
   int get() const { return fd_; }
   bool valid() const { return fd_ >= 0; }
-  void reset() {
+  void reset(int fd = -1) {
     if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
+    fd_ = fd;
   }
 
  private:

@@ -16,13 +16,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <thread>
 #include <vector>
 
 #include "hal/detail/slot.h"
 #include "hal/detail/status_message.h"
 #include "hal/detail/unique_fd.h"
-#include "hal/mock/mock_clock.h"
 #include "hal/system/system_clock.h"
 
 namespace posegraph::hal {
@@ -64,13 +62,11 @@ int read_file(const char* path, std::vector<std::uint8_t>& buf) {
 struct FileCamera::Impl {
   explicit Impl(FileCameraOptions o)
       : opts(std::move(o)),
-        clock(opts.clock ? opts.clock : &own_clock),
-        simulated(dynamic_cast<const MockClock*>(clock) != nullptr) {}
+        clock(opts.clock ? opts.clock : &own_clock) {}
 
   FileCameraOptions opts;
   SystemClock own_clock;
   const Clock* clock;
-  const bool simulated;  // a MockClock: compare against it, never sleep on it
 
   CameraConfig cfg;
   std::string path;
@@ -248,27 +244,20 @@ void FileCamera::Impl::fit(cv::Mat& dst) const {
   }
 }
 
-// Real clocks: sleeps until next_due_ns; false (after sleeping `timeout`) when it is further.
+// Sleeps on the clock until next_due_ns; false (after sleeping `timeout`) when it is further,
+// or at once when the clock does not move while waited on (a stepped MockClock).
 bool FileCamera::Impl::wait_until_due(std::chrono::milliseconds timeout) {
-  std::uint64_t now = clock->now_ns();
+  const std::uint64_t now = clock->now_ns();
   if (now >= next_due_ns) return true;
-  if (simulated) {
-    std::this_thread::yield();  // a caller polling a mock clock leaves the CPU to the test
-    return false;
-  }
   const auto limit = static_cast<std::uint64_t>(std::chrono::nanoseconds(timeout).count());
   if (next_due_ns - now > limit) {
-    std::this_thread::sleep_for(timeout);
+    clock->sleep_until(now + limit);
     return false;
   }
-  while (now < next_due_ns) {
-    std::this_thread::sleep_for(std::chrono::nanoseconds(next_due_ns - now));
-    now = clock->now_ns();
-  }
-  return true;
+  return clock->sleep_until(next_due_ns);
 }
 
-FileCamera::FileCamera(FileCameraOptions opts) : impl_(std::make_unique<Impl>(std::move(opts))) {}
+FileCamera::FileCamera(FileCameraOptions opts) : lossless_(!opts.realtime), impl_(std::make_unique<Impl>(std::move(opts))) {}
 
 FileCamera::~FileCamera() {
   stop();

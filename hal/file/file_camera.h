@@ -6,10 +6,10 @@
 //
 // Pacing (realtime): frame k is due at start + k / fps on the clock and is stamped with that
 // time (a frame the caller fetches more than one period late is stamped "now" and the schedule
-// restarts from it, so a slow consumer slows the replay rather than getting a burst). With a
-// MockClock nothing sleeps: a frame not yet due gives Timeout at once, so a test advances the
-// clock by 1/fps per frame. With any other clock next_frame() sleeps until the frame is due
-// (at most `timeout`). Not realtime: frames as fast as they are fetched, stamped "now".
+// restarts from it, so a slow consumer slows the replay rather than getting a burst).
+// next_frame() sleeps on the clock until the frame is due (at most `timeout`); a stepped
+// MockClock answers Timeout at once instead, so a test advances the clock by 1/fps per frame.
+// Not realtime: frames as fast as they are fetched, stamped "now", and lossless().
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -46,12 +46,14 @@ class FileCamera final : public Camera {
   void release(Frame& frame) override;
   std::string message() const override;
   const char* backend_name() const override { return "file"; }
+  bool lossless() const override { return lossless_; }  // not realtime: every frame, in order
 
   double fps() const;               // the replay rate chosen by start()
   std::size_t frame_count() const;  // frames in the folder; 0 for a video (unknown)
 
  private:
   struct Impl;
+  bool lossless_;
   std::unique_ptr<Impl> impl_;
 };
 

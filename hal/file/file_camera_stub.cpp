@@ -17,7 +17,7 @@ struct FileCamera::Impl {
 };
 
 FileCamera::FileCamera(FileCameraOptions opts)
-    : impl_(std::make_unique<Impl>(Impl{std::move(opts)})) {}
+    : lossless_(!opts.realtime), impl_(std::make_unique<Impl>(Impl{std::move(opts)})) {}
 
 FileCamera::~FileCamera() = default;
 

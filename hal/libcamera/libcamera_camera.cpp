@@ -19,6 +19,7 @@
 
 #include "hal/detail/slot.h"
 #include "hal/detail/status_message.h"
+#include "hal/log/log.h"
 
 namespace posegraph::hal {
 namespace {
@@ -340,6 +341,8 @@ CameraStatus LibcameraCamera::start_locked(const CameraConfig& cfg) {
                  std::strerror(-err));
     return CameraStatus::Error;
   }
+  // The format a camera settled on, once per start (the daemon logs the backend it streams from).
+  log(LogLevel::Info, "camera", "libcamera: camera %s configured %s", id, sc.toString().c_str());
   stream_ = sc.stream();
 
   allocator_ = std::make_unique<lc::FrameBufferAllocator>(camera_);

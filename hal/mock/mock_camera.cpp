@@ -1,11 +1,9 @@
 #include "hal/mock/mock_camera.h"
 
 #include <algorithm>
-#include <thread>
 #include <utility>
 
 #include "hal/detail/slot.h"
-#include "hal/mock/mock_clock.h"
 
 namespace posegraph::hal {
 
@@ -54,8 +52,7 @@ struct MockCamera::Data {
   }
 };
 
-MockCamera::MockCamera(const Clock& clock)
-    : clock_(clock), simulated_(dynamic_cast<const MockClock*>(&clock) != nullptr) {}
+MockCamera::MockCamera(const Clock& clock) : clock_(clock) {}
 
 MockCamera::~MockCamera() = default;
 
@@ -88,7 +85,8 @@ void MockCamera::stop() {
 }
 
 CameraStatus MockCamera::next_frame(Frame& frame, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const std::uint64_t deadline =
+      clock_.now_ns() + static_cast<std::uint64_t>(std::chrono::nanoseconds(timeout).count());
   std::unique_lock lock(mu_);
   for (;;) {
     if (!running_) {
@@ -99,29 +97,22 @@ CameraStatus MockCamera::next_frame(Frame& frame, std::chrono::milliseconds time
       message_.set("mock camera: disconnected (scripted)");
       return CameraStatus::Disconnected;
     }
-    // Something to wait for: a stall, or nothing queued. Real clocks wait (woken by the
-    // script), a MockClock answers at once.
-    std::chrono::nanoseconds wait{0};
+    // Something to wait for: a stall, or nothing queued. The wait is on the clock, woken by
+    // the script; a clock that does not move while waited on answers Timeout at once.
     const std::uint64_t now = clock_.now_ns();
     const bool have_frame =
         !injects_.empty() || cursor_ < frames_.size() || (loop_ && !frames_.empty());
+    std::uint64_t until = 0;
     if (now < stall_until_ns_) {
       message_.set("mock camera: stalled (scripted)");
-      wait = std::chrono::nanoseconds(stall_until_ns_ - now);
+      until = std::min(stall_until_ns_, deadline);
     } else if (!have_frame) {
       message_.set("mock camera: no frame queued");
-      wait = std::chrono::nanoseconds::max();
+      until = deadline;
     }
-    if (wait.count() > 0) {
-      const auto real_now = std::chrono::steady_clock::now();
-      if (simulated_) {
-        lock.unlock();
-        std::this_thread::yield();  // a caller polling a mock clock leaves the CPU to the test
-        return CameraStatus::Timeout;
-      }
-      if (real_now >= deadline) return CameraStatus::Timeout;
-      const auto until = wait >= deadline - real_now ? deadline : real_now + wait;
-      cv_.wait_until(lock, until);
+    if (until != 0) {
+      if (now >= deadline) return CameraStatus::Timeout;
+      if (!clock_.wait_until(lock, cv_, until) && clock_.now_ns() < until) return CameraStatus::Timeout;
       continue;
     }
 

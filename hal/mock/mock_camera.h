@@ -3,9 +3,9 @@
 // looping) and injected faults. Thread-safe: the capture thread calls next_frame()/release()
 // while a test thread scripts and inspects it.
 //
-// Time: a stall is measured on the given clock. With a MockClock next_frame() never sleeps —
-// it answers from the clock's current time (Timeout while stalled or with nothing queued);
-// with any other clock it waits up to the timeout, like a real camera.
+// Time: a stall and next_frame()'s timeout are measured on the given clock and waited on it
+// (Clock::wait_until): a stepped MockClock answers at once from its current time (Timeout
+// while stalled or with nothing queued); a real or blocking clock waits, like a real camera.
 #include <array>
 #include <chrono>
 #include <condition_variable>
@@ -68,7 +68,6 @@ class MockCamera final : public Camera {
   std::shared_ptr<const Data> make_noise(PixelFormat format, int width, int height);
 
   const Clock& clock_;
-  const bool simulated_;  // a MockClock: never sleep on it
 
   mutable std::mutex mu_;
   std::condition_variable cv_;

@@ -1,4 +1,4 @@
-#include "daemon/registers.h"
+#include "daemon/modbus/registers.h"
 
 #include <algorithm>
 #include <bit>

@@ -1,17 +1,11 @@
 #pragma once
 // Modbus/TCP server for the PLC: one thread, one poll() loop, non-blocking sockets, so a slow,
 // silent or broken client can never hold up another one or the daemon. The register map is
-// daemon/registers.h (docs/registers.md for PLC programmers).
+// daemon/modbus/registers.h (docs/registers.md for PLC programmers).
 //
 // Every reply is built from ONE SnapshotStore::read() copy, so a reply is never torn. Framing
-// (MBAP header) and request checks are done here; libmodbus builds the replies.
-//
-// Function codes: 03 read holding registers (pose block at 0.., control block at 1000..1003),
-// 04 read input registers (pose block), 06/16 write single/multiple registers (control block
-// only, and only with allow_writes). Exceptions: 01 ILLEGAL FUNCTION for any other function and
-// for 06/16 while writes are not allowed; 02 ILLEGAL DATA ADDRESS for addresses outside the
-// blocks; 03 ILLEGAL DATA VALUE for a bad quantity, a malformed PDU or a control value other
-// than 0/1; 0B GATEWAY TARGET FAILED TO RESPOND for a unit id that is not ours.
+// (MBAP header) and request checks are in framing.h, the allow list in allow_list.h; libmodbus
+// builds the replies. Defaults and ranges are the configuration's (limits.h).
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -19,25 +13,29 @@
 #include <vector>
 
 #include "algo/core/result.h"
-#include "daemon/registers.h"
+#include "daemon/modbus/limits.h"
+#include "daemon/modbus/registers.h"
 #include "daemon/snapshot.h"
 
 namespace posegraph::daemon {
 
 struct ModbusServerConfig {
-  std::string bind = "127.0.0.1";  // numeric IPv4/IPv6 address; "0.0.0.0" all IPv4, "::" all
-                                   // IPv4 and IPv6
-  int port = 1502;                 // 0 = any free port (see ModbusServer::port())
+  std::string bind = modbus_limits::kBind;  // numeric IPv4/IPv6 address; "0.0.0.0" all IPv4,
+                                            // "::" all IPv4 and IPv6
+  int port = modbus_limits::kPort.def;      // 0 = any free port (see ModbusServer::port())
   // Requests for this unit id are answered, and also for 0 and 255 (0xFF), which many TCP
   // gateways and clients send; other ids get exception 0B.
-  int unit_id = 1;
+  int unit_id = modbus_limits::kUnitId.def;
   // Client addresses allowed to connect: IPv4/IPv6 addresses or networks in CIDR notation
   // ("192.168.1.0/24", "fd00::/8"). Empty = everyone. IPv4 clients reaching a "::" socket
   // (::ffff:a.b.c.d) match IPv4 entries.
   std::vector<std::string> allow;
-  int max_clients = 16;         // further connections are accepted and closed at once
-  int idle_timeout_ms = 30000;  // a client without a complete request for this long is closed
-  int frame_timeout_ms = 1000;  // a started request must be complete within this, else closed
+  // Further connections are accepted and closed at once.
+  int max_clients = modbus_limits::kMaxClients.def;
+  // A client without a complete request for this long is closed.
+  int idle_timeout_ms = modbus_limits::kIdleTimeoutMs.def;
+  // A started request must be complete within this, else the client is closed.
+  int frame_timeout_ms = modbus_limits::kFrameTimeoutMs.def;
   bool allow_writes = false;    // FC06/FC16 to the control block
   RegisterLayout layout;
 };

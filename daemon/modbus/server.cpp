@@ -1,6 +1,5 @@
-#include "daemon/modbus_server.h"
+#include "daemon/modbus/server.h"
 
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <modbus.h>
 #include <netdb.h>
@@ -14,193 +13,28 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
-#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <utility>
+
+#include "daemon/modbus/allow_list.h"
+#include "daemon/modbus/framing.h"
+#include "hal/detail/unique_fd.h"
+#include "hal/log/log.h"
 
 namespace posegraph::daemon {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using Fd = hal::detail::UniqueFd;
 
-// ---- logging ---------------------------------------------------------------------------------
-
-enum class Level { Info, Warn, Error };
-
-// The module's only way to log: one line per call, "posegraphd[modbus] warn: ...", to stderr
-// (journald keeps it). Formats into a stack buffer: no allocation.
-[[gnu::format(printf, 2, 3)]] void modbus_log(Level level, const char* fmt, ...) {
-  char msg[400];
-  va_list ap;
-  va_start(ap, fmt);
-  std::vsnprintf(msg, sizeof msg, fmt, ap);
-  va_end(ap);
-  const char* name = level == Level::Info ? "info" : level == Level::Warn ? "warn" : "error";
-  char line[480];
-  const int n = std::snprintf(line, sizeof line, "posegraphd[modbus] %s: %s\n", name, msg);
-  if (n > 0) {
-    const std::size_t len = std::min(static_cast<std::size_t>(n), sizeof line - 1);
-    [[maybe_unused]] const ssize_t w = ::write(STDERR_FILENO, line, len);
-  }
-}
-
-// Per-connection messages are rate limited: a port scanner or a client reconnecting in a loop
-// must not flood the journal over months.
-class LogLimiter {
- public:
-  bool allow(Clock::time_point now) {
-    if (now - window_ >= kWindow) {
-      if (suppressed_ > 0)
-        modbus_log(
-            Level::Warn, "%d connection messages suppressed in the last %d s", suppressed_,
-            static_cast<int>(std::chrono::duration_cast<std::chrono::seconds>(kWindow).count()));
-      window_ = now;
-      lines_ = 0;
-      suppressed_ = 0;
-    }
-    if (lines_ < kLines) {
-      ++lines_;
-      return true;
-    }
-    ++suppressed_;
-    return false;
-  }
-
- private:
-  static constexpr auto kWindow = std::chrono::seconds(10);
-  static constexpr int kLines = 20;
-  Clock::time_point window_{};
-  int lines_ = 0;
-  int suppressed_ = 0;
-};
-
-// ---- descriptors and addresses ---------------------------------------------------------------
-
-class Fd {
- public:
-  Fd() = default;
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() { reset(); }
-  Fd(Fd&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
-  Fd& operator=(Fd&& o) noexcept {
-    if (this != &o) reset(std::exchange(o.fd_, -1));
-    return *this;
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-  bool valid() const { return fd_ >= 0; }
-  void reset(int fd = -1) {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = fd;
-  }
-
- private:
-  int fd_ = -1;
-};
-
-// An address reduced to family + bytes; IPv4-mapped IPv6 addresses become IPv4.
-struct IpAddr {
-  int family = AF_UNSPEC;
-  std::array<std::uint8_t, 16> bytes{};
-  int bits() const { return family == AF_INET ? 32 : 128; }
-};
-
-IpAddr to_ip(const sockaddr_storage& ss) {
-  IpAddr a;
-  if (ss.ss_family == AF_INET) {
-    const auto& in = reinterpret_cast<const sockaddr_in&>(ss);
-    a.family = AF_INET;
-    std::memcpy(a.bytes.data(), &in.sin_addr, 4);
-  } else if (ss.ss_family == AF_INET6) {
-    const auto& in6 = reinterpret_cast<const sockaddr_in6&>(ss);
-    if (IN6_IS_ADDR_V4MAPPED(&in6.sin6_addr)) {
-      a.family = AF_INET;
-      std::memcpy(a.bytes.data(), in6.sin6_addr.s6_addr + 12, 4);
-    } else {
-      a.family = AF_INET6;
-      std::memcpy(a.bytes.data(), in6.sin6_addr.s6_addr, 16);
-    }
-  }
-  return a;
-}
-
-struct Network {
-  IpAddr addr;
-  int prefix = 0;
-};
-
-// "a.b.c.d", "a.b.c.d/n", "x::y", "x::y/n". ::ffff:a.b.c.d/n (n >= 96) becomes IPv4.
-bool parse_network(const std::string& text, Network& out) {
-  const std::size_t slash = text.find('/');
-  const std::string host = text.substr(0, slash);
-  Network n;
-  if (::inet_pton(AF_INET, host.c_str(), n.addr.bytes.data()) == 1) {
-    n.addr.family = AF_INET;
-  } else if (::inet_pton(AF_INET6, host.c_str(), n.addr.bytes.data()) == 1) {
-    n.addr.family = AF_INET6;
-  } else {
-    return false;
-  }
-  n.prefix = n.addr.bits();
-  if (slash != std::string::npos) {
-    const std::string p = text.substr(slash + 1);
-    if (p.empty() || p.size() > 3 ||
-        !std::all_of(p.begin(), p.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
-      return false;
-    n.prefix = std::stoi(p);
-    if (n.prefix > n.addr.bits()) return false;
-  }
-  in6_addr a6;
-  std::memcpy(&a6, n.addr.bytes.data(), 16);
-  if (n.addr.family == AF_INET6 && IN6_IS_ADDR_V4MAPPED(&a6) && n.prefix >= 96) {
-    n.addr.family = AF_INET;
-    std::memmove(n.addr.bytes.data(), n.addr.bytes.data() + 12, 4);
-    std::fill(n.addr.bytes.begin() + 4, n.addr.bytes.end(), std::uint8_t{0});
-    n.prefix -= 96;
-  }
-  out = n;
-  return true;
-}
-
-bool contains(const Network& n, const IpAddr& a) {
-  if (n.addr.family != a.family) return false;
-  const int full = n.prefix / 8, rest = n.prefix % 8;
-  if (std::memcmp(n.addr.bytes.data(), a.bytes.data(), static_cast<std::size_t>(full)) != 0)
-    return false;
-  if (rest == 0) return true;
-  const auto mask = static_cast<std::uint8_t>(0xFFu << (8 - rest));
-  const std::size_t i = static_cast<std::size_t>(full);
-  return (n.addr.bytes[i] & mask) == (a.bytes[i] & mask);
-}
-
-// "192.168.1.5:50212" or "[fd00::5]:50212", for the log.
-void format_peer(const sockaddr_storage& ss, char* out, std::size_t size) {
-  const IpAddr a = to_ip(ss);
-  int port = 0;
-  if (ss.ss_family == AF_INET) port = ntohs(reinterpret_cast<const sockaddr_in&>(ss).sin_port);
-  if (ss.ss_family == AF_INET6) port = ntohs(reinterpret_cast<const sockaddr_in6&>(ss).sin6_port);
-  char host[INET6_ADDRSTRLEN] = "?";
-  if (a.family != AF_UNSPEC) ::inet_ntop(a.family, a.bytes.data(), host, sizeof host);
-  std::snprintf(out, size, a.family == AF_INET6 ? "[%s]:%d" : "%s:%d", host, port);
-}
-
-std::string endpoint(const std::string& host, int port) {
-  const bool v6 = host.find(':') != std::string::npos;
-  return (v6 ? "[" + host + "]" : host) + ":" + std::to_string(port);
-}
-
-// ---- protocol constants ----------------------------------------------------------------------
-
-constexpr int kMbapSize = 7;                        // transaction, protocol, length, unit id
-constexpr int kMaxAdu = MODBUS_TCP_MAX_ADU_LENGTH;  // 260 = 7 + 253 PDU bytes
-constexpr int kMinMbapLength = 2;                   // unit id + function code
-constexpr int kMaxMbapLength = kMaxAdu - 6;         // 254
 constexpr int kMaxAcceptsPerPoll = 64;
+// Per-connection messages: at most this many per window (LogLimiter).
+constexpr int kPeerLogLines = 20;
+constexpr std::uint64_t kPeerLogWindowNs = 10'000'000'000ull;
 
-std::uint16_t be16(const std::uint8_t* p) {
-  return static_cast<std::uint16_t>((p[0] << 8) | p[1]);
+std::uint64_t ns_of(Clock::time_point t) {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
 }
 
 int ms_until(Clock::time_point deadline, Clock::time_point now) {
@@ -254,27 +88,26 @@ struct ModbusServer::Impl {
   void fill_mapping();
   void expire(Clock::time_point now);
   void drop(Client& c);
-  bool log_ok() { return limiter.allow(Clock::now()); }
-
-  bool unit_accepted(int unit) const {
-    return unit == cfg.unit_id || unit == 0 || unit == MODBUS_TCP_SLAVE;
-  }
+  // Per-peer messages are rate limited; the check comes after the level filter, so lines below
+  // the level neither print nor use up the allowance.
+  bool log_ok(LogLevel level) { return log_enabled(level) && limiter.allow(ns_of(Clock::now())); }
 
   ModbusServerConfig cfg;
   const SnapshotStore& store;
   ControlRequests& control;
 
-  std::vector<Network> allow;
+  AllowList allow;
   Fd listen_fd;
   Fd reserve_fd;  // spare descriptor: released to accept-and-close when out of descriptors
   std::atomic<int> bound_port{0};
   int block_size = 0;
+  RequestRules rules;
   std::vector<Client> clients;  // max_clients slots, allocated by start()
   std::vector<pollfd> pfds;
   std::vector<int> pfd_slot;
   modbus_t* ctx = nullptr;  // TCP backend only: replies are sent on each client's socket
   modbus_mapping_t* map = nullptr;
-  LogLimiter limiter;
+  LogLimiter limiter{"modbus", kPeerLogLines, kPeerLogWindowNs};
 
   std::atomic<std::uint64_t> n_requests{0}, n_exceptions{0}, n_refused{0}, n_timeouts{0},
       n_garbage{0}, n_accepted{0}, n_send_failures{0};
@@ -284,27 +117,26 @@ struct ModbusServer::Impl {
 Status ModbusServer::Impl::start() {
   if (listen_fd.valid()) return Error{"modbus: already started"};
   const std::string where = endpoint(cfg.bind, cfg.port);
-  if (cfg.port < 0 || cfg.port > 65535)
-    return Error{"modbus: port " + std::to_string(cfg.port) + " is not 0..65535"};
-  if (cfg.unit_id < 0 || cfg.unit_id > 255)
-    return Error{"modbus: unit id " + std::to_string(cfg.unit_id) + " is not 0..255"};
-  if (cfg.max_clients < 1 || cfg.max_clients > 1024)
-    return Error{"modbus: max_clients " + std::to_string(cfg.max_clients) + " is not 1..1024"};
-  if (cfg.idle_timeout_ms < 1)
-    return Error{"modbus: idle_timeout_ms must be positive (a vanished PLC holds its slot)"};
-  if (cfg.frame_timeout_ms < 1) return Error{"modbus: frame_timeout_ms must be positive"};
+  // The ranges are the configuration's (limits.h); port 0 (any free port) is for tests.
+  auto out_of = [](const char* what, int v, const IntLimit& l) {
+    return Error{std::string("modbus: ") + what + " " + std::to_string(v) + " is not " + std::to_string(l.lo) +
+                 ".." + std::to_string(l.hi)};
+  };
+  namespace ml = modbus_limits;
+  if (cfg.port != 0 && !ml::kPort.contains(cfg.port)) return out_of("port", cfg.port, ml::kPort);
+  if (!ml::kUnitId.contains(cfg.unit_id)) return out_of("unit id", cfg.unit_id, ml::kUnitId);
+  if (!ml::kMaxClients.contains(cfg.max_clients)) return out_of("max_clients", cfg.max_clients, ml::kMaxClients);
+  if (!ml::kIdleTimeoutMs.contains(cfg.idle_timeout_ms))
+    return out_of("idle_timeout_ms (a vanished PLC holds its slot)", cfg.idle_timeout_ms, ml::kIdleTimeoutMs);
+  if (!ml::kFrameTimeoutMs.contains(cfg.frame_timeout_ms))
+    return out_of("frame_timeout_ms", cfg.frame_timeout_ms, ml::kFrameTimeoutMs);
   if (!layout_valid(cfg.layout))
     return Error{"modbus: " + std::to_string(cfg.layout.joint_count) + " joints; at most " +
                  std::to_string(kMaxJoints)};
-  allow.clear();
-  for (const std::string& a : cfg.allow) {
-    Network n;
-    if (!parse_network(a, n))
-      return Error{"modbus: allow entry \"" + a +
-                   "\" is not an IPv4/IPv6 address or network (a.b.c.d[/n], x::y[/n])"};
-    allow.push_back(n);
-  }
+  if (std::string bad; !allow.set(cfg.allow, bad))
+    return Error{"modbus: allow entry \"" + bad + "\" is not an IPv4/IPv6 address or network (a.b.c.d[/n], x::y[/n])"};
   block_size = pose_block_size(cfg.layout);
+  rules = RequestRules{cfg.unit_id, block_size, cfg.allow_writes};
 
   if (!ctx) ctx = modbus_new_tcp("127.0.0.1", MODBUS_TCP_DEFAULT_PORT);
   if (!ctx)
@@ -359,7 +191,7 @@ Status ModbusServer::Impl::start() {
   listen_fd = std::move(fd);
   std::string allowed = cfg.allow.empty() ? "everyone" : "";
   for (const std::string& a : cfg.allow) allowed += (allowed.empty() ? "" : ",") + a;
-  modbus_log(Level::Info,
+  log(LogLevel::Info, "modbus",
              "listening on %s (unit id %d, up to %d clients, idle timeout %d ms, writes %s, "
              "pose block 0..%d%s, allow %s)",
              endpoint(cfg.bind, bound_port).c_str(), cfg.unit_id, cfg.max_clients,
@@ -391,8 +223,8 @@ void ModbusServer::Impl::poll_once(int timeout_ms) {
     wait = std::min(wait, ms_until(deadline, now));
   }
   const int rc = ::poll(pfds.data(), n, wait);
-  if (rc < 0 && errno != EINTR && log_ok())
-    modbus_log(Level::Warn, "poll: %s", std::strerror(errno));
+  if (rc < 0 && errno != EINTR && log_ok(LogLevel::Warn))
+    log(LogLevel::Warn, "modbus", "poll: %s", std::strerror(errno));
   if (rc > 0) {
     const Clock::time_point t = Clock::now();
     for (nfds_t k = 1; k < n; ++k)
@@ -424,10 +256,10 @@ void ModbusServer::Impl::accept_pending(Clock::time_point now) {
       Fd shed(::accept4(listen_fd.get(), nullptr, nullptr, SOCK_CLOEXEC));
       reserve_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
       if (shed.valid()) ++n_refused;
-      if (log_ok()) modbus_log(Level::Warn, "out of file descriptors: connection refused");
+      if (log_ok(LogLevel::Warn)) log(LogLevel::Warn, "modbus", "out of file descriptors: connection refused");
       return;
     }
-    if (log_ok()) modbus_log(Level::Warn, "accept: %s", std::strerror(e));
+    if (log_ok(LogLevel::Warn)) log(LogLevel::Warn, "modbus", "accept: %s", std::strerror(e));
     return;
   }
 }
@@ -435,21 +267,17 @@ void ModbusServer::Impl::accept_pending(Clock::time_point now) {
 void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::time_point now) {
   char peer[64];
   format_peer(ss, peer, sizeof peer);
-  if (!allow.empty()) {
-    const IpAddr a = to_ip(ss);
-    if (std::none_of(allow.begin(), allow.end(),
-                     [&](const Network& net) { return contains(net, a); })) {
-      ++n_refused;
-      if (log_ok()) modbus_log(Level::Warn, "refused %s: not in the allow list", peer);
-      return;  // conn closes
-    }
+  if (!allow.allows(ss)) {
+    ++n_refused;
+    if (log_ok(LogLevel::Warn)) log(LogLevel::Warn, "modbus", "refused %s: not in the allow list", peer);
+    return;  // conn closes
   }
   auto slot =
       std::find_if(clients.begin(), clients.end(), [](const Client& c) { return !c.fd.valid(); });
   if (slot == clients.end()) {
     ++n_refused;
-    if (log_ok())
-      modbus_log(Level::Warn, "refused %s: %d clients connected already (max_clients)", peer,
+    if (log_ok(LogLevel::Warn))
+      log(LogLevel::Warn, "modbus", "refused %s: %d clients connected already (max_clients)", peer,
                  cfg.max_clients);
     return;
   }
@@ -462,7 +290,7 @@ void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::
   std::snprintf(slot->peer, sizeof slot->peer, "%s", peer);
   ++n_accepted;
   const int count = ++n_clients;
-  if (log_ok()) modbus_log(Level::Info, "%s connected (%d of %d)", peer, count, cfg.max_clients);
+  if (log_ok(LogLevel::Info)) log(LogLevel::Info, "modbus", "%s connected (%d of %d)", peer, count, cfg.max_clients);
 }
 
 void ModbusServer::Impl::on_readable(Client& c, short revents, Clock::time_point now) {
@@ -475,15 +303,15 @@ void ModbusServer::Impl::on_readable(Client& c, short revents, Clock::time_point
   const std::size_t room = c.buf.size() - static_cast<std::size_t>(c.len);
   const ssize_t r = ::recv(c.fd.get(), c.buf.data() + c.len, room, 0);
   if (r == 0) {
-    if (log_ok()) modbus_log(Level::Info, "%s closed the connection", c.peer);
+    if (log_ok(LogLevel::Info)) log(LogLevel::Info, "modbus", "%s closed the connection", c.peer);
     drop(c);
     return;
   }
   if (r < 0) {
     const int e = errno;
     if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR) return;
-    if (log_ok())
-      modbus_log(Level::Warn, "%s: receive failed (%s), closing", c.peer, std::strerror(e));
+    if (log_ok(LogLevel::Warn))
+      log(LogLevel::Warn, "modbus", "%s: receive failed (%s), closing", c.peer, std::strerror(e));
     drop(c);
     return;
   }
@@ -495,26 +323,26 @@ void ModbusServer::Impl::on_readable(Client& c, short revents, Clock::time_point
 // Answers every complete ADU in the buffer, in order (pipelined requests are fine).
 void ModbusServer::Impl::process(Client& c, Clock::time_point now) {
   int off = 0;
-  while (c.len - off >= kMbapSize) {
+  for (;;) {
     const std::uint8_t* h = c.buf.data() + off;
-    const int protocol = be16(h + 2), length = be16(h + 4);
-    if (protocol != 0 || length < kMinMbapLength || length > kMaxMbapLength) {
+    const Framing f = frame_adu(h, c.len - off);
+    if (f.kind == Framing::NeedMore) break;
+    if (f.kind == Framing::NotModbus) {
       ++n_garbage;
-      if (log_ok())
-        modbus_log(Level::Warn, "%s: not Modbus/TCP (protocol id %d, length %d), closing", c.peer,
-                   protocol, length);
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: not Modbus/TCP (protocol id %d, length %d), closing", c.peer, f.protocol,
+            f.length);
       drop(c);
       return;
     }
-    const int adu = 6 + length;
-    if (c.len - off < adu) break;
-    if (h[7] >= 0x80) {  // exception codes are not requests; no valid reply exists
+    if (f.kind == Framing::NotARequest) {  // exception codes are not requests; no valid reply exists
       ++n_garbage;
-      if (log_ok())
-        modbus_log(Level::Warn, "%s: function code 0x%02X is not a request, closing", c.peer, h[7]);
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: function code 0x%02X is not a request, closing", c.peer, f.function);
       drop(c);
       return;
     }
+    const int adu = f.size;
     if (!serve(c, h, adu)) return;  // dropped
     c.last_request = now;
     off += adu;
@@ -526,57 +354,23 @@ void ModbusServer::Impl::process(Client& c, Clock::time_point now) {
   }
 }
 
-// One complete ADU. Every check is made here so that modbus_reply() only ever gets requests it
-// answers normally. Returns false when the client was dropped.
+// One complete ADU, checked by check_request() (framing.h) so that modbus_reply() only ever
+// gets requests it answers normally. Returns false when the client was dropped.
 bool ModbusServer::Impl::serve(Client& c, const std::uint8_t* adu, int n) {
   ++n_requests;
-  const int unit = adu[6], function = adu[7], pdu = n - kMbapSize;
-  if (!unit_accepted(unit)) return reply_exception(c, adu, MODBUS_EXCEPTION_GATEWAY_TARGET);
-  switch (function) {
-    case MODBUS_FC_READ_HOLDING_REGISTERS:
-    case MODBUS_FC_READ_INPUT_REGISTERS: {
-      if (pdu != 5) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const int address = be16(adu + 8), quantity = be16(adu + 10);
-      if (quantity < 1 || quantity > MODBUS_MAX_READ_REGISTERS)
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const bool pose = address + quantity <= block_size;
-      const bool ctl =
-          function == MODBUS_FC_READ_HOLDING_REGISTERS && control_range(address, quantity);
-      if (!pose && !ctl) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
+  const Request r = check_request(adu, n, rules);
+  switch (r.action) {
+    case Request::Exception:
+      return reply_exception(c, adu, r.exception);
+    case Request::Read:
       fill_mapping();
-      return reply(c, adu, n);
-    }
-    case MODBUS_FC_WRITE_SINGLE_REGISTER: {
-      if (!cfg.allow_writes) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
-      if (pdu != 5) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const int address = be16(adu + 8);
-      const std::uint16_t value = be16(adu + 10);
-      if (!control_range(address, 1))
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
-      if (!control_value_valid(address, value))
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      apply_control_write(address, value, control);
-      return reply(c, adu, n);
-    }
-    case MODBUS_FC_WRITE_MULTIPLE_REGISTERS: {
-      if (!cfg.allow_writes) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
-      if (pdu < 6) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const int address = be16(adu + 8), quantity = be16(adu + 10), bytes = adu[12];
-      if (quantity < 1 || quantity > MODBUS_MAX_WRITE_REGISTERS || bytes != 2 * quantity ||
-          pdu != 6 + bytes)
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      if (!control_range(address, quantity))
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
-      for (int i = 0; i < quantity; ++i)
-        if (!control_value_valid(address + i, be16(adu + 13 + 2 * i)))
-          return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      for (int i = 0; i < quantity; ++i)
-        apply_control_write(address + i, be16(adu + 13 + 2 * i), control);
-      return reply(c, adu, n);
-    }
-    default:
-      return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
+      break;
+    case Request::WriteSingle:
+    case Request::WriteMultiple:
+      for (int i = 0; i < r.quantity; ++i) apply_control_write(r.address + i, be16(r.values + 2 * i), control);
+      break;
   }
+  return reply(c, adu, n);
 }
 
 // One snapshot copy per request: the whole reply comes from it.
@@ -598,7 +392,7 @@ bool ModbusServer::Impl::reply(Client& c, const std::uint8_t* adu, int n) {
   modbus_set_socket(ctx, -1);
   if (rc >= 0) return true;
   ++n_send_failures;
-  if (log_ok()) modbus_log(Level::Warn, "%s: reply not sent (%s), closing", c.peer, send_error(e));
+  if (log_ok(LogLevel::Warn)) log(LogLevel::Warn, "modbus", "%s: reply not sent (%s), closing", c.peer, send_error(e));
   drop(c);
   return false;
 }
@@ -611,8 +405,8 @@ bool ModbusServer::Impl::reply_exception(Client& c, const std::uint8_t* adu, int
   modbus_set_socket(ctx, -1);
   if (rc >= 0) return true;
   ++n_send_failures;
-  if (log_ok())
-    modbus_log(Level::Warn, "%s: exception reply not sent (%s), closing", c.peer, send_error(e));
+  if (log_ok(LogLevel::Warn))
+    log(LogLevel::Warn, "modbus", "%s: exception reply not sent (%s), closing", c.peer, send_error(e));
   drop(c);
   return false;
 }
@@ -622,14 +416,14 @@ void ModbusServer::Impl::expire(Clock::time_point now) {
     if (!c.fd.valid()) continue;
     if (c.len > 0 && now - c.partial_since >= std::chrono::milliseconds(cfg.frame_timeout_ms)) {
       ++n_garbage;
-      if (log_ok())
-        modbus_log(Level::Warn, "%s: request incomplete for %d ms (%d bytes), closing", c.peer,
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: request incomplete for %d ms (%d bytes), closing", c.peer,
                    cfg.frame_timeout_ms, c.len);
       drop(c);
     } else if (now - c.last_request >= std::chrono::milliseconds(cfg.idle_timeout_ms)) {
       ++n_timeouts;
-      if (log_ok())
-        modbus_log(Level::Warn, "%s: no request for %d ms, closing", c.peer, cfg.idle_timeout_ms);
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: no request for %d ms, closing", c.peer, cfg.idle_timeout_ms);
       drop(c);
     }
   }
