@@ -1,5 +1,5 @@
 # posegraph_modbus: the Modbus/TCP server (server.h), its framing and request checks
-# (framing.h), the client allow list (allow_list.h), the register map (registers.h) and the
+# (framing.h), its listening socket (listen.h), the client allow list (allow_list.h), the register map (registers.h) and the
 # defaults and ranges the configuration shares (limits.h).
 
 # GLOBAL: the tests (another directory) link PkgConfig::MODBUS for their libmodbus clients.
@@ -8,6 +8,7 @@ pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET GLOBAL libmodbus)
 add_library(posegraph_modbus STATIC
   allow_list.cpp
   framing.cpp
+  listen.cpp
   registers.cpp
   server.cpp)
 target_include_directories(posegraph_modbus PUBLIC ${PROJECT_SOURCE_DIR})

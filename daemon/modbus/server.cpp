@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <modbus.h>
-#include <netdb.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -19,6 +18,7 @@
 
 #include "daemon/modbus/allow_list.h"
 #include "daemon/modbus/framing.h"
+#include "daemon/modbus/listen.h"
 #include "hal/detail/unique_fd.h"
 #include "hal/log/log.h"
 
@@ -116,7 +116,6 @@ struct ModbusServer::Impl {
 
 Status ModbusServer::Impl::start() {
   if (listen_fd.valid()) return Error{"modbus: already started"};
-  const std::string where = endpoint(cfg.bind, cfg.port);
   // The ranges are the configuration's (limits.h); port 0 (any free port) is for tests.
   auto out_of = [](const char* what, int v, const IntLimit& l) {
     return Error{std::string("modbus: ") + what + " " + std::to_string(v) + " is not " + std::to_string(l.lo) +
@@ -153,35 +152,10 @@ Status ModbusServer::Impl::start() {
     return Error{std::string("modbus: cannot allocate the register map: ") +
                  modbus_strerror(errno)};
 
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  hints.ai_flags = AI_PASSIVE | AI_NUMERICHOST | AI_NUMERICSERV;
-  addrinfo* ai = nullptr;
-  const std::string service = std::to_string(cfg.port);
-  if (const int rc = ::getaddrinfo(cfg.bind.c_str(), service.c_str(), &hints, &ai); rc != 0 || !ai)
-    return Error{"modbus: cannot bind " + where + ": \"" + cfg.bind +
-                 "\" is not a numeric IPv4/IPv6 address (" + ::gai_strerror(rc) + ")"};
-  Fd fd(::socket(ai->ai_family, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
-  int err = fd.valid() ? 0 : errno;
-  if (!err) {
-    const int one = 1, zero = 0;
-    ::setsockopt(fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    // "::" serves IPv4 clients too (as ::ffff:a.b.c.d), whatever the system default.
-    if (ai->ai_family == AF_INET6)
-      ::setsockopt(fd.get(), IPPROTO_IPV6, IPV6_V6ONLY, &zero, sizeof zero);
-    if (::bind(fd.get(), ai->ai_addr, ai->ai_addrlen) != 0 || ::listen(fd.get(), 32) != 0)
-      err = errno;
-  }
-  ::freeaddrinfo(ai);
-  if (err) return Error{"modbus: cannot bind " + where + ": " + std::strerror(err)};
-
-  sockaddr_storage ss{};
-  socklen_t sl = sizeof ss;
-  if (::getsockname(fd.get(), reinterpret_cast<sockaddr*>(&ss), &sl) != 0)
-    return Error{"modbus: getsockname on " + where + ": " + std::strerror(errno)};
-  bound_port = ss.ss_family == AF_INET6 ? ntohs(reinterpret_cast<sockaddr_in6&>(ss).sin6_port)
-                                        : ntohs(reinterpret_cast<sockaddr_in&>(ss).sin_port);
+  Fd fd;
+  int port = 0;
+  if (Status st = listen_tcp(cfg.bind, cfg.port, fd, port); !st) return st;
+  bound_port = port;
   reserve_fd.reset(::open("/dev/null", O_RDONLY | O_CLOEXEC));
 
   clients.clear();
