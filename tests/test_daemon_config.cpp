@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "daemon/config.h"
+#include "daemon/modbus/server.h"
 
 using namespace posegraph::daemon;
 
@@ -83,4 +84,50 @@ TEST(DaemonConfig, MissingFile) {
   auto r = load_config("/nonexistent/posegraphd.toml");
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("/nonexistent/posegraphd.toml"), std::string::npos);
+}
+
+// One source of truth: posegraphd.toml's [modbus] defaults and ranges are the server's.
+TEST(DaemonConfig, ModbusDefaultsAndRangesAreTheServers) {
+  auto r = parse_config(kMin, "box.toml");
+  ASSERT_TRUE(r.ok()) << r.error();
+  const ModbusServerConfig m;
+  EXPECT_EQ(r->modbus_bind, m.bind);
+  EXPECT_EQ(r->modbus_port, m.port);
+  EXPECT_EQ(r->unit_id, m.unit_id);
+  EXPECT_EQ(r->max_clients, m.max_clients);
+  EXPECT_EQ(r->idle_timeout_ms, m.idle_timeout_ms);
+
+  // Just past each end of a range: the configuration and the server refuse it alike.
+  SnapshotStore store;
+  ControlRequests control;
+  auto server_error = [&](auto edit) {
+    ModbusServerConfig c;
+    c.bind = "127.0.0.1";
+    c.port = 0;
+    edit(c);
+    ModbusServer s(c, store, control);
+    const posegraph::Status st = s.start();
+    return st.ok() ? std::string() : st.error();
+  };
+  struct Case {
+    const char* key;
+    int bad;
+    std::string range;
+    void (*set)(ModbusServerConfig&, int);
+  };
+  const Case cases[] = {
+      {"max_clients", 257, "1..256", [](ModbusServerConfig& c, int v) { c.max_clients = v; }},
+      {"max_clients", 0, "1..256", [](ModbusServerConfig& c, int v) { c.max_clients = v; }},
+      {"idle_timeout_ms", 99, "100..86400000", [](ModbusServerConfig& c, int v) { c.idle_timeout_ms = v; }},
+      {"unit_id", 256, "0..255", [](ModbusServerConfig& c, int v) { c.unit_id = v; }},
+      {"port", 65536, "1..65535", [](ModbusServerConfig& c, int v) { c.port = v; }},
+  };
+  for (const Case& k : cases) {
+    const std::string ce = err_of(std::string(kMin) + "[modbus]\n" + k.key + " = " + std::to_string(k.bad) + "\n");
+    EXPECT_NE(ce.find("is out of range " + k.range), std::string::npos) << ce;
+    const std::string se = server_error([&](ModbusServerConfig& c) { k.set(c, k.bad); });
+    EXPECT_NE(se.find(k.range), std::string::npos) << k.key << ": " << se;
+  }
+  EXPECT_EQ(server_error([](ModbusServerConfig& c) { c.max_clients = 256; }), "");
+  EXPECT_EQ(server_error([](ModbusServerConfig& c) { c.idle_timeout_ms = 100; }), "");
 }
