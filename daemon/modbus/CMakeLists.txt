@@ -7,6 +7,7 @@ pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET GLOBAL libmodbus)
 
 add_library(posegraph_modbus STATIC
   allow_list.cpp
+  connection.cpp
   framing.cpp
   listen.cpp
   registers.cpp

@@ -1,0 +1,178 @@
+// One client's life: accept (allow list, free slot), read, frame, answer, time out, drop.
+#include "daemon/modbus/server_impl.h"
+
+namespace posegraph::daemon {
+
+void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::time_point now) {
+  char peer[64];
+  format_peer(ss, peer, sizeof peer);
+  if (!allow.allows(ss)) {
+    ++n_refused;
+    if (log_ok(LogLevel::Warn)) log(LogLevel::Warn, "modbus", "refused %s: not in the allow list", peer);
+    return;  // conn closes
+  }
+  auto slot =
+      std::find_if(clients.begin(), clients.end(), [](const Client& c) { return !c.fd.valid(); });
+  if (slot == clients.end()) {
+    ++n_refused;
+    if (log_ok(LogLevel::Warn))
+      log(LogLevel::Warn, "modbus", "refused %s: %d clients connected already (max_clients)", peer,
+                 cfg.max_clients);
+    return;
+  }
+  const int one = 1;
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // replies go out at once
+  slot->fd = std::move(conn);
+  slot->len = 0;
+  slot->last_request = now;
+  slot->partial_since = now;
+  std::snprintf(slot->peer, sizeof slot->peer, "%s", peer);
+  ++n_accepted;
+  const int count = ++n_clients;
+  if (log_ok(LogLevel::Info)) log(LogLevel::Info, "modbus", "%s connected (%d of %d)", peer, count, cfg.max_clients);
+}
+
+void ModbusServer::Impl::on_readable(Client& c, short revents, Clock::time_point now) {
+  if (!c.fd.valid()) return;
+  if (revents & POLLNVAL) {
+    drop(c);
+    return;
+  }
+  // process() leaves at most an incomplete ADU, which is shorter than the buffer.
+  const std::size_t room = c.buf.size() - static_cast<std::size_t>(c.len);
+  const ssize_t r = ::recv(c.fd.get(), c.buf.data() + c.len, room, 0);
+  if (r == 0) {
+    if (log_ok(LogLevel::Info)) log(LogLevel::Info, "modbus", "%s closed the connection", c.peer);
+    drop(c);
+    return;
+  }
+  if (r < 0) {
+    const int e = errno;
+    if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR) return;
+    if (log_ok(LogLevel::Warn))
+      log(LogLevel::Warn, "modbus", "%s: receive failed (%s), closing", c.peer, std::strerror(e));
+    drop(c);
+    return;
+  }
+  if (c.len == 0) c.partial_since = now;
+  c.len += static_cast<int>(r);
+  process(c, now);
+}
+
+// Answers every complete ADU in the buffer, in order (pipelined requests are fine).
+void ModbusServer::Impl::process(Client& c, Clock::time_point now) {
+  int off = 0;
+  for (;;) {
+    const std::uint8_t* h = c.buf.data() + off;
+    const Framing f = frame_adu(h, c.len - off);
+    if (f.kind == Framing::NeedMore) break;
+    if (f.kind == Framing::NotModbus) {
+      ++n_garbage;
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: not Modbus/TCP (protocol id %d, length %d), closing", c.peer, f.protocol,
+            f.length);
+      drop(c);
+      return;
+    }
+    if (f.kind == Framing::NotARequest) {  // exception codes are not requests; no valid reply exists
+      ++n_garbage;
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: function code 0x%02X is not a request, closing", c.peer, f.function);
+      drop(c);
+      return;
+    }
+    const int adu = f.size;
+    if (!serve(c, h, adu)) return;  // dropped
+    c.last_request = now;
+    off += adu;
+  }
+  if (off > 0) {
+    c.len -= off;
+    std::memmove(c.buf.data(), c.buf.data() + off, static_cast<std::size_t>(c.len));
+    c.partial_since = now;
+  }
+}
+
+// One complete ADU, checked by check_request() (framing.h) so that modbus_reply() only ever
+// gets requests it answers normally. Returns false when the client was dropped.
+bool ModbusServer::Impl::serve(Client& c, const std::uint8_t* adu, int n) {
+  ++n_requests;
+  const Request r = check_request(adu, n, rules);
+  switch (r.action) {
+    case Request::Exception:
+      return reply_exception(c, adu, r.exception);
+    case Request::Read:
+      fill_mapping();
+      break;
+    case Request::WriteSingle:
+    case Request::WriteMultiple:
+      for (int i = 0; i < r.quantity; ++i) apply_control_write(r.address + i, be16(r.values + 2 * i), control);
+      break;
+  }
+  return reply(c, adu, n);
+}
+
+// One snapshot copy per request: the whole reply comes from it.
+void ModbusServer::Impl::fill_mapping() {
+  const PoseSnapshot s = store.read();
+  const std::size_t size = static_cast<std::size_t>(block_size);
+  encode_pose_block(s, cfg.layout, control.output_enabled.load(),
+                    std::span<std::uint16_t>(map->tab_input_registers, size));
+  std::copy_n(map->tab_input_registers, size, map->tab_registers);
+  encode_control_block(control,
+                       std::span<std::uint16_t>(map->tab_registers + reg::kControlBase,
+                                                static_cast<std::size_t>(reg::kControlCount)));
+}
+
+bool ModbusServer::Impl::reply(Client& c, const std::uint8_t* adu, int n) {
+  modbus_set_socket(ctx, c.fd.get());
+  const int rc = modbus_reply(ctx, adu, n, map);
+  const int e = errno;
+  modbus_set_socket(ctx, -1);
+  if (rc >= 0) return true;
+  ++n_send_failures;
+  if (log_ok(LogLevel::Warn)) log(LogLevel::Warn, "modbus", "%s: reply not sent (%s), closing", c.peer, send_error(e));
+  drop(c);
+  return false;
+}
+
+bool ModbusServer::Impl::reply_exception(Client& c, const std::uint8_t* adu, int code) {
+  ++n_exceptions;
+  modbus_set_socket(ctx, c.fd.get());
+  const int rc = modbus_reply_exception(ctx, adu, static_cast<unsigned>(code));
+  const int e = errno;
+  modbus_set_socket(ctx, -1);
+  if (rc >= 0) return true;
+  ++n_send_failures;
+  if (log_ok(LogLevel::Warn))
+    log(LogLevel::Warn, "modbus", "%s: exception reply not sent (%s), closing", c.peer, send_error(e));
+  drop(c);
+  return false;
+}
+
+void ModbusServer::Impl::expire(Clock::time_point now) {
+  for (Client& c : clients) {
+    if (!c.fd.valid()) continue;
+    if (c.len > 0 && now - c.partial_since >= std::chrono::milliseconds(cfg.frame_timeout_ms)) {
+      ++n_garbage;
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: request incomplete for %d ms (%d bytes), closing", c.peer,
+                   cfg.frame_timeout_ms, c.len);
+      drop(c);
+    } else if (now - c.last_request >= std::chrono::milliseconds(cfg.idle_timeout_ms)) {
+      ++n_timeouts;
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "%s: no request for %d ms, closing", c.peer, cfg.idle_timeout_ms);
+      drop(c);
+    }
+  }
+}
+
+void ModbusServer::Impl::drop(Client& c) {
+  if (!c.fd.valid()) return;
+  c.fd.reset();
+  c.len = 0;
+  --n_clients;
+}
+
+}  // namespace posegraph::daemon
