@@ -12,6 +12,7 @@ add_library(posegraph_daemon STATIC
   notify.cpp
   status_lines.cpp
   status_word.cpp
+  plate_keeper.cpp
   vision.cpp)
 target_include_directories(posegraph_daemon PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_daemon

@@ -180,6 +180,36 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   gp.boolean("reacquire_active_low", c.reacquire_active_low);
   gp.finish();
 
+  Table sg(top.sub("segment"), "segment.", name, err);
+  sg.str("plate", c.plate_path);
+  sg.str("state_dir", c.state_dir);
+  sg.boolean("learn_plate", c.learn_plate);
+  sg.integer("plate_frames", c.plate_frames, 1, 10000);
+  if (const toml::node* n = sg.get("ignore")) {
+    const toml::array* a = n->as_array();
+    if (!a) {
+      sg.fail(*n, "ignore", "expected an array of [x, y, width, height] rectangles");
+    } else {
+      for (const toml::node& e : *a) {
+        const toml::array* r = e.as_array();
+        bool ok = r && r->size() == 4;
+        DaemonConfig::Rect4 q;
+        int* f[4] = {&q.x, &q.y, &q.width, &q.height};
+        for (std::size_t i = 0; ok && i < 4; ++i) {
+          const toml::node* v = r->get(i);
+          ok = v && v->is_integer() && v->as_integer()->get() >= 0 && v->as_integer()->get() <= 8192;
+          if (ok) *f[i] = static_cast<int>(v->as_integer()->get());
+        }
+        if (!ok || q.width <= 0 || q.height <= 0) {
+          sg.fail(e, "ignore", "expected [x, y, width, height] with x, y >= 0 and width, height > 0");
+          break;
+        }
+        c.ignore.push_back(q);
+      }
+    }
+  }
+  sg.finish();
+
   Table lg(top.sub("log"), "log.", name, err);
   lg.str("level", c.log_level, {"debug", "info", "warn", "error"});
   lg.finish();
@@ -199,6 +229,12 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   };
   resolve(c.graph_path);
   resolve(c.file_path);
+  resolve(c.plate_path);
+  for (const auto& r : c.ignore)
+    if (r.x + r.width > c.width || r.y + r.height > c.height)
+      return Error{line_of("segment") + "segment.ignore: rectangle [" + std::to_string(r.x) + ", " + std::to_string(r.y) +
+                   ", " + std::to_string(r.width) + ", " + std::to_string(r.height) + "] is outside the " +
+                   std::to_string(c.width) + "x" + std::to_string(c.height) + " frame"};
   if (c.camera_backend == "file" && c.file_path.empty())
     return Error{line_of("camera") + "camera.file: missing key (required with backend = \"file\")"};
   if (c.retry_max_ms < c.retry_initial_ms)

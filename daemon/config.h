@@ -59,6 +59,18 @@ struct DaemonConfig {
   int reacquire_offset = -1;
   bool reacquire_active_low = false;
 
+  // [segment]
+  // The clean plate file; "" = plate.pgplate in the state directory ($STATE_DIRECTORY from
+  // systemd's StateDirectory=, else state_dir); none of them: learned plates are not kept.
+  std::string plate_path;
+  std::string state_dir;
+  bool learn_plate = true;     // learn one at start (and on request) when nobody is in view
+  int plate_frames = 30;       // consecutive frames without a person to learn from
+  struct Rect4 {
+    int x = 0, y = 0, width = 0, height = 0;
+  };
+  std::vector<Rect4> ignore;   // never the person: [[x, y, width, height], ...] in pixels
+
   // [log]
   std::string log_level = "info";
 };

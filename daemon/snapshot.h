@@ -19,6 +19,8 @@ enum StatusBit : std::uint16_t {
   kStatusNoPerson = 1u << 6,   // nobody in the frame
   kStatusOutputEnabled = 1u << 7,  // pose output enabled (control register)
   kStatusStale = 1u << 8,      // the pose is older than the stall timeout
+  kStatusPlate = 1u << 9,      // a clean plate is in use by the segmentation
+  kStatusBadFrame = 1u << 10,  // the last frame was unusable (black, saturated, no screen, person filling it)
 };
 
 enum class ErrorCode : std::uint16_t {

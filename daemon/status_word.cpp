@@ -11,7 +11,9 @@ StatusWord status_word(const StatusInputs& in) {
   if (w.error != ErrorCode::None) w.bits |= kStatusFault;
   if (in.output_enabled) w.bits |= kStatusOutputEnabled;
   if (in.have_pose && !in.fresh) w.bits |= kStatusStale;
-  if (in.have_pose && in.fresh) {
+  if (in.plate_in_use) w.bits |= kStatusPlate;
+  if (in.bad_frame) w.bits |= kStatusBadFrame;
+  if (in.have_pose && in.fresh && !in.bad_frame) {
     switch (in.track) {
       case TrackStatus::Tracking: w.bits |= kStatusTracking; break;
       case TrackStatus::Lost: w.bits |= kStatusLost; break;

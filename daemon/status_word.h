@@ -17,6 +17,8 @@ struct StatusInputs {
   bool have_pose = false;                    // a pose was ever published
   bool fresh = false;                        // a frame was processed within the stall timeout
   TrackStatus track = TrackStatus::NoPerson;  // the tracker's status at the last pose
+  bool plate_in_use = false;                 // the segmentation uses a clean plate
+  bool bad_frame = false;                    // the last frame could not be segmented
 };
 
 struct StatusWord {

@@ -7,6 +7,7 @@
 
 #include "algo/track/frame_pipeline.h"
 #include "daemon/daemon.h"
+#include "daemon/plate_keeper.h"
 #include "daemon/status_lines.h"
 #include "hal/log/log.h"
 
@@ -14,6 +15,7 @@ namespace posegraph::daemon {
 namespace {
 constexpr std::uint64_t kWatchdogPeriodNs = 1'000'000'000ull;
 constexpr std::uint64_t kStatusNotePeriodNs = 5'000'000'000ull;
+constexpr std::uint64_t kPlateHoldNs = 2'000'000'000ull;  // REACQUIRE held this long: learn a plate
 constexpr std::uint64_t kHeartbeatWindowNs = 600'000'000ull;  // frames this recent keep HEARTBEAT going
 
 PipelineOptions pipeline_options(const DaemonConfig& cfg) {
@@ -27,8 +29,12 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
 
 // The vision loop's state, owned by the vision thread.
 struct Daemon::Vision {
-  Vision(const Graph& graph, const DaemonConfig& cfg) : pipeline(graph, pipeline_options(cfg)) {}
+  Vision(const Graph& graph, const DaemonConfig& cfg)
+      : pipeline(graph, pipeline_options(cfg)), plate(cfg, graph.camera().width, graph.camera().height) {}
   FramePipeline pipeline;
+  PlateKeeper plate;
+  std::uint64_t input_since = 0;  // when the REACQUIRE input went active
+  bool input_long = false;        // held long enough: a plate was requested
   std::unique_ptr<StatusLines> lines;  // nullptr: no GPIO (or it failed to open)
   PoseSnapshot snap;
   TrackStatus last_status = TrackStatus::NoPerson;
@@ -44,6 +50,7 @@ void Daemon::vision_loop() {
     v.lines->begin();
   }
   v.snap = store_.read();
+  v.plate.start(v.pipeline.segmenter());
   while (!stop_) {
     QueuedFrame* f = queue_.pop(std::chrono::milliseconds(100));
     take_control_requests(v);
@@ -75,9 +82,17 @@ void Daemon::poll_reacquire_input(Vision& v) {
   if (!v.lines || !parts_.gpio->has_input()) return;
   bool level = false;
   if (parts_.gpio->read_input(level) != 0) return;
+  const std::uint64_t now = parts_.clock.now_ns();
   if (level && !v.input_level) {
     v.pipeline.tracker().request_research();
     log(LogLevel::Info, "vision", "REACQUIRE input: searching the whole graph");
+    v.input_since = now, v.input_long = false;
+  }
+  // Held for 2 s: learn a new clean plate (once nobody is in view).
+  if (level && !v.input_long && now - v.input_since >= kPlateHoldNs) {
+    v.input_long = true;
+    log(LogLevel::Info, "vision", "REACQUIRE input held 2 s: learning a new clean plate");
+    v.plate.request();
   }
   v.input_level = level;
 }
@@ -86,6 +101,7 @@ void Daemon::poll_reacquire_input(Vision& v) {
 void Daemon::process_frame(Vision& v, QueuedFrame& f) {
   TrackOutput out;
   const bool got = v.pipeline.process(f.view, out);
+  v.plate.on_frame(f.view, v.pipeline.segment_status(), v.pipeline.segmenter());
   const std::uint64_t captured = f.timestamp_ns;
   queue_.done(&f);
   ++v.sequence;
@@ -125,6 +141,8 @@ StatusWord Daemon::publish_status(Vision& v, std::uint64_t now) {
   in.have_pose = v.have_pose;
   in.fresh = v.any_processed && now - v.last_processed <= timeout_ns;
   in.track = v.last_status;
+  in.plate_in_use = v.pipeline.segmenter().plate_state() == PlateState::InUse;
+  in.bad_frame = v.any_processed && v.pipeline.segment_status() == SegmentStatus::BadFrame;
   const StatusWord w = status_word(in);
   v.snap.status = w.bits;
   v.snap.error = w.error;
@@ -149,9 +167,13 @@ void Daemon::notify_status(Vision& v, std::uint64_t now, const StatusWord& w) {
   if (w.error != ErrorCode::None)
     std::snprintf(note, sizeof note, "STATUS=fault: %s", error_code_name(w.error));
   else
-    std::snprintf(note, sizeof note, "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped",
-                  (w.bits & kStatusTracking) ? "tracking" : (w.bits & kStatusNoPerson) ? "no person" : "searching",
-                  v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped);
+    std::snprintf(note, sizeof note, "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped, plate %s%s",
+                  (w.bits & kStatusBadFrame)  ? "bad frame"
+                  : (w.bits & kStatusTracking) ? "tracking"
+                  : (w.bits & kStatusNoPerson) ? "no person"
+                                               : "searching",
+                  v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped,
+                  plate_state_name(v.pipeline.segmenter().plate_state()), v.plate.learning() ? " (learning)" : "");
   parts_.notifier.notify(note);
   v.last_status_note = now;
 }

@@ -29,6 +29,10 @@ class FramePipeline {
   // The last frame's intermediate results (for previews and tests).
   const Silhouette& silhouette() const { return sil_; }
   bool person() const { return person_; }
+  // Why there is no silhouette (bad frame, nobody there); a bad frame never reaches the
+  // tracker as a person.
+  SegmentStatus segment_status() const { return sil_.status; }
+  Segmenter& segmenter() { return seg_; }
   std::span<const float> canonical_float() const { return f_; }
   std::span<const std::uint8_t> canonical_q() const { return q_; }
   Tracker& tracker() { return tracker_; }
