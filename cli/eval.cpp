@@ -1,0 +1,112 @@
+// posegraph eval: render BVH clips, track them and report MPJPE against the truth.
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+
+namespace posegraph::cli {
+namespace fs = std::filesystem;
+
+int print_eval(const std::vector<ClipEval>& rows) {
+  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
+              "single", "path/orc", "trim!=full");
+  ClipEval tot;
+  double w = 0;
+  for (const auto& r : rows) {
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%%\n", r.name.c_str(), r.frames, r.path_mm,
+                r.greedy_mm, r.global_mm, r.oracle_mm, r.single_mm, r.path_mm / r.oracle_mm,
+                100.0 * r.trimmed_differs / r.frames);
+    const double f = r.frames;
+    tot.path_mm += r.path_mm * f, tot.greedy_mm += r.greedy_mm * f, tot.global_mm += r.global_mm * f;
+    tot.oracle_mm += r.oracle_mm * f, tot.single_mm += r.single_mm * f;
+    tot.trimmed_differs += r.trimmed_differs, tot.frames += r.frames;
+    w += f;
+  }
+  if (w > 0)
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%%\n", "overall", tot.frames, tot.path_mm / w,
+                tot.greedy_mm / w, tot.global_mm / w, tot.oracle_mm / w, tot.single_mm / w, tot.path_mm / tot.oracle_mm,
+                100.0 * tot.trimmed_differs / tot.frames);
+  return 0;
+}
+
+std::vector<ClipEval> eval_parallel(const Graph& g, const std::vector<Motion>& clips,
+                                    const std::vector<std::string>& names, const EvalOptions& opt, std::string& err) {
+  std::vector<ClipEval> rows(clips.size());
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex mu;
+  ProgressLine progress;
+  auto work = [&] {
+    for (std::size_t i; (i = next++) < clips.size();) {
+      auto r = evaluate_clip(g, clips[i], names[i], opt);
+      std::lock_guard lock(mu);
+      if (!r) err = r.error();
+      else rows[i] = r.value();
+      progress("evaluating", static_cast<int>(++done), static_cast<int>(clips.size()));
+    }
+  };
+  std::vector<std::thread> pool;
+  const unsigned threads = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(), 8));
+  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(work);
+  for (auto& t : pool) t.join();
+  return rows;
+}
+
+namespace {
+
+struct EvalArgs {
+  std::string graph, camera;
+  std::vector<std::string> bvh, exclude;
+  int lag = 12;
+  double fps = 30;
+  bool no_full = false;
+};
+
+int run_eval(const EvalArgs& a) {
+  auto g = Graph::load(a.graph);
+  if (!g) return fail(g.error());
+  CameraModel cam = g->camera();
+  if (!a.camera.empty()) {
+    auto c = load_camera(a.camera);
+    if (!c) return fail(c.error());
+    cam = *c;
+  }
+  std::vector<std::string> files;
+  auto clips = read_clips(a.bvh, a.exclude, files);
+  if (!clips) return fail(clips.error());
+  std::vector<std::string> names;
+  for (const auto& f : files) names.push_back(fs::path(f).stem().string());
+  EvalOptions opt;
+  opt.fps = a.fps;
+  opt.tracker.lag = a.lag;
+  opt.camera = &cam;
+  opt.compare_full = !a.no_full;
+  std::string err;
+  auto rows = eval_parallel(*g, *clips, names, opt, err);
+  if (!err.empty()) return fail(err);
+  return print_eval(rows);
+}
+
+}  // namespace
+
+Command add_eval(CLI::App& app) {
+  auto a = std::make_shared<EvalArgs>();
+  auto* cmd = app.add_subcommand("eval", "Render clips, track them and report MPJPE against the truth");
+  cmd->add_option("--graph", a->graph, "Graph file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--camera", a->camera, "Camera file (TOML); default: the graph's")->check(CLI::ExistingFile);
+  cmd->add_option("--bvh", a->bvh, "BVH clips or folders")->required()->check(CLI::ExistingPath);
+  cmd->add_option("--exclude", a->exclude, "File-name patterns to leave out");
+  cmd->add_option("--lag", a->lag, "Look-ahead frames L")->capture_default_str()->check(CLI::Range(0, 120));
+  cmd->add_option("--fps", a->fps, "Render the clips at this rate (0: every frame)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--no-full", a->no_full, "Skip the every-node comparison run");
+  return {cmd, [a] { return run_eval(*a); }};
+}
+
+}  // namespace posegraph::cli
