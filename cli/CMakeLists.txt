@@ -11,7 +11,7 @@ add_executable(posegraph
   track.cpp
   eval.cpp
   demo.cpp)
-target_link_libraries(posegraph PRIVATE posegraph_algo posegraph_flags CLI11::CLI11)
+target_link_libraries(posegraph PRIVATE posegraph_algo posegraph_frame_folder posegraph_flags CLI11::CLI11)
 target_compile_definitions(posegraph PRIVATE POSEGRAPH_VERSION="${PROJECT_VERSION}")
 if(POSEGRAPH_HAVE_OPENCV)
   target_link_libraries(posegraph PRIVATE ${OpenCV_LIBS})

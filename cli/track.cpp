@@ -17,6 +17,7 @@
 #include "algo/track/frame_pipeline.h"
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "hal/file/frame_folder.h"
 
 namespace posegraph::cli {
 namespace fs = std::filesystem;
@@ -30,13 +31,9 @@ class FrameSource {
   Status open(const std::string& input) {
     std::error_code ec;
     if (fs::is_directory(input, ec)) {
-      for (const auto& e : fs::directory_iterator(input, ec)) {
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-        if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") files_.push_back(e.path().string());
-      }
-      std::sort(files_.begin(), files_.end());
-      if (files_.empty()) return Error{input + ": no PNG or JPEG frames in this folder"};
+      hal::FrameFolder folder = hal::list_frame_folder(input);
+      if (folder.problem != hal::FrameFolder::Problem::None) return Error{folder.message};
+      files_ = std::move(folder.files);
       return {};
     }
     if (!fs::exists(input, ec)) return Error{input + ": no such file or folder"};

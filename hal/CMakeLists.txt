@@ -14,6 +14,13 @@ target_link_libraries(posegraph_hal
   PRIVATE posegraph_flags)
 set_target_properties(posegraph_hal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The frame-folder listing (no OpenCV): the file camera's and `posegraph track`'s.
+add_library(posegraph_frame_folder STATIC file/frame_folder.cpp)
+target_include_directories(posegraph_frame_folder PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posegraph_frame_folder PRIVATE posegraph_flags)
+set_target_properties(posegraph_frame_folder PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(posegraph_hal PRIVATE posegraph_frame_folder)
+
 # The file camera decodes with OpenCV; a cross build without OpenCV gets a stub FileCamera
 # whose start() reports NoCamera, "posegraphd was built without OpenCV".
 if(POSEGRAPH_HAVE_OPENCV)

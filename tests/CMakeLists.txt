@@ -25,6 +25,7 @@ posegraph_add_test(test_modbus test_modbus.cpp LIBS posegraph_modbus PkgConfig::
 posegraph_add_test(test_hal_camera test_hal_camera.cpp LIBS posegraph_hal ${OpenCV_LIBS})
 # Without OpenCV (a cross build) the file camera tests become a test of its stub.
 target_compile_definitions(test_hal_camera PRIVATE POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
+posegraph_add_test(test_frame_folder test_frame_folder.cpp LIBS posegraph_frame_folder)
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal)
 posegraph_add_test(test_daemon_config test_daemon_config.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_frame_queue test_frame_queue.cpp LIBS posegraph_daemon)

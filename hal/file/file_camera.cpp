@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -22,6 +21,7 @@
 #include "hal/detail/slot.h"
 #include "hal/detail/status_message.h"
 #include "hal/detail/unique_fd.h"
+#include "hal/file/frame_folder.h"
 #include "hal/mock/mock_clock.h"
 #include "hal/system/system_clock.h"
 
@@ -31,13 +31,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kSlots = 2;
-
-bool is_image_name(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
-}
 
 // Reads a whole file into `buf` (reusing its capacity). 0 or an errno value.
 int read_file(const char* path, std::vector<std::uint8_t>& buf) {
@@ -127,25 +120,16 @@ CameraStatus FileCamera::Impl::open(const CameraConfig& c) {
   is_video = false;
   std::uintmax_t largest = 0;
   if (fs::is_directory(st)) {
-    for (fs::directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
-      std::error_code fec;
-      if (it->is_regular_file(fec) && is_image_name(it->path())) {
-        files.push_back(it->path().string());
-        const std::uintmax_t size = it->file_size(fec);
-        if (!fec) largest = std::max(largest, size);
-      }
+    FrameFolder folder = list_frame_folder(path);
+    if (folder.problem != FrameFolder::Problem::None) {
+      message.set("file camera: %s", folder.message.c_str());
+      return folder.problem == FrameFolder::Problem::NoFrames ? CameraStatus::NoCamera
+                                                              : CameraStatus::Error;
     }
-    if (ec) {
-      message.set("file camera: %s: %s", path.c_str(), ec.message().c_str());
-      return CameraStatus::Error;
-    }
-    if (files.empty()) {
-      message.set("file camera: %s: no PNG or JPEG frames in the folder", path.c_str());
-      return CameraStatus::NoCamera;
-    }
-    std::sort(files.begin(), files.end());
+    files = std::move(folder.files);
+    largest = folder.largest_bytes;
     fps = opts.fps > 0 ? opts.fps : 30.0;
-  } else if (is_image_name(path)) {
+  } else if (is_frame_image(path)) {
     files.push_back(path);
     const std::uintmax_t size = fs::file_size(path, ec);
     if (!ec) largest = size;
