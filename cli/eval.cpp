@@ -75,6 +75,10 @@ int run_eval(const EvalArgs& a) {
     auto c = load_camera(a.camera);
     if (!c) return fail(c.error());
     cam = *c;
+    if (cam.width != g->camera().width || cam.height != g->camera().height)
+      return fail(a.camera + ": the camera's image size " + std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                  " differs from the graph's, " + std::to_string(g->camera().width) + "x" +
+                  std::to_string(g->camera().height) + " (" + a.graph + ")");
   }
   std::vector<std::string> files;
   auto clips = read_clips(a.bvh, a.exclude, files);

@@ -47,3 +47,12 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME deb_install COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-deb-install.sh)
   set_tests_properties(deb_install PROPERTIES SKIP_RETURN_CODE 77 LABELS package TIMEOUT 1800)
 endif()
+# The posegraph CLI as a program (under the emulator in a cross build).
+posegraph_add_test(test_cli test_cli.cpp LABELS integration)
+target_compile_definitions(test_cli PRIVATE POSEGRAPH_CLI_PATH="$<TARGET_FILE:posegraph>"
+  POSEGRAPH_VERSION="${PROJECT_VERSION}")
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _cli_emulator)
+  target_compile_definitions(test_cli PRIVATE POSEGRAPH_EMULATOR="${_cli_emulator}")
+endif()
+add_dependencies(test_cli posegraph)

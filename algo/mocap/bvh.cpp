@@ -184,6 +184,7 @@ class Parser {
 Result<Motion> Parser::run() {
   if (end_ - p_ >= 3 && std::memcmp(p_, "\xEF\xBB\xBF", 3) == 0) p_ += 3;  // UTF-8 BOM
   Motion m;
+  m.source = name_;
   const Token first = next();
   if (first.text.empty()) return error(1, "empty file");
   if (!iequals(first.text, "HIERARCHY"))

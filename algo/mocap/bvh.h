@@ -44,6 +44,7 @@ struct Motion {
   double frame_time = 1.0 / 120.0;  // seconds
   std::vector<double> values;       // frame-major: frame_count() x skeleton.channel_count
   int skipped_zero_frames = 0;      // all-zero frames dropped while reading
+  std::string source;               // the file it was read from, for messages ("" if generated)
 
   int frame_count() const {
     return skeleton.channel_count ? static_cast<int>(values.size()) / skeleton.channel_count : 0;

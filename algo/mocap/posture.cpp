@@ -19,12 +19,15 @@ void posture_vector(const Skeleton& skel, std::span<const double> frame, double 
 }
 
 Status add_clip(PostureSet& set, const Motion& clip, int clip_index, double fps) {
+  // Clips read from files are named by their file, generated ones by their index.
+  const std::string where = clip.source.empty() ? "clip " + std::to_string(clip_index) : clip.source;
   if (set.dims == 0) {
     set.skeleton = clip.skeleton;
+    set.skeleton_source = where;
     set.dims = 3 * static_cast<int>(clip.skeleton.joints.size());
   } else if (!set.skeleton.same_structure(clip.skeleton)) {
-    return Error{"clip " + std::to_string(clip_index) +
-                 ": skeleton differs from the first clip's (joint names, hierarchy or channels)"};
+    return Error{where + ": skeleton differs from the first clip's, " + set.skeleton_source +
+                 " (joint names, hierarchy or channels)"};
   }
   const double clip_fps = clip.frame_time > 0 ? 1.0 / clip.frame_time : 120.0;
   const double step = (fps > 0 && fps < clip_fps) ? clip_fps / fps : 1.0;

@@ -18,6 +18,7 @@ namespace posegraph {
 // translation is removed.
 struct PostureSet {
   Skeleton skeleton;             // the reference skeleton (the first clip's)
+  std::string skeleton_source;   // where it came from, for messages
   double scale = kCmuMetresPerUnit;       // metres per BVH unit
   int dims = 0;                  // 3 * joints
   std::vector<float> vectors;    // size() x dims

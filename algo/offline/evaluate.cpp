@@ -28,8 +28,9 @@ double mpjpe(const Vec3* a, const Vec3* b, std::size_t m) {
 
 Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::string& name, const EvalOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
+  const std::string& where = clip.source.empty() ? name : clip.source;  // for messages
   if (!g.skeleton().same_structure(clip.skeleton))
-    return Error{name + ": skeleton differs from the graph's (joint names, hierarchy or channels)"};
+    return Error{where + ": skeleton differs from the graph's (joint names, hierarchy or channels)"};
   const Skeleton& skel = clip.skeleton;
   const double scale = g.meta().scale;
   const std::vector<int> major = major_joints(skel);
@@ -42,7 +43,7 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   const double step = (opt.fps > 0 && opt.fps < clip_fps) ? clip_fps / opt.fps : 1.0;
   for (double f = 0; f < clip.frame_count(); f += step) frames.push_back(static_cast<int>(f));
   const std::size_t nf = frames.size();
-  if (nf == 0) return Error{name + ": no frames"};
+  if (nf == 0) return Error{where + ": no frames"};
 
   // Truth, and every node's rotations applied to this clip's skeleton.
   std::vector<Vec3> scratch(skel.joints.size());
