@@ -26,6 +26,7 @@
 #include "daemon/log.h"
 #include "hal/mock/mock_camera.h"
 #include "hal/system/system_clock.h"
+#include "tests/mocap_dir.h"
 
 using namespace posegraph;
 using namespace posegraph::daemon;
@@ -41,8 +42,7 @@ double pct(std::vector<double> v, double p) {
 }
 
 Graph make_graph(std::string& source) {
-  const char* env = std::getenv("POSEGRAPH_MOCAP_DIR");
-  const std::string dir = env ? env : std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
+  const std::string dir = test::mocap_dir();
   std::vector<Motion> clips;
   BuildOptions bo;
   if (fs::exists(dir + "/02_01.bvh")) {

@@ -35,6 +35,7 @@
 #include "algo/offline/build.h"
 #include "algo/offline/clip_renderer.h"
 #include "algo/track/frame_pipeline.h"
+#include "tests/mocap_dir.h"
 
 using namespace posegraph;
 namespace fs = std::filesystem;
@@ -75,17 +76,8 @@ std::vector<Motion> cmu_clips(const std::string& dir) {
   return out;
 }
 
-std::string default_mocap_dir() {
-  if (const char* e = std::getenv("POSEGRAPH_MOCAP_DIR")) return e;
-#ifdef POSEGRAPH_SOURCE_DIR
-  return std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
-#else
-  return "../shared/mocap/train";
-#endif
-}
-
 int make(const std::string& graph_path, const std::string& frames_path, int n) {
-  const std::string mocap = default_mocap_dir();
+  const std::string mocap = test::mocap_dir();
   BuildOptions bo;
   std::vector<Motion> clips;
   const char* source = "CMU clips";

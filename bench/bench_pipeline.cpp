@@ -20,6 +20,7 @@
 #include "algo/offline/build.h"
 #include "algo/offline/clip_renderer.h"
 #include "algo/track/frame_pipeline.h"
+#include "tests/mocap_dir.h"
 
 using namespace posegraph;
 namespace fs = std::filesystem;
@@ -55,8 +56,7 @@ std::vector<Motion> cmu_clips(const std::string& dir) {
 Fixture& fixture() {
   static Fixture* fx = [] {
     auto* f = new Fixture;
-    const char* mocap_env = std::getenv("POSEGRAPH_MOCAP_DIR");
-    const std::string mocap = mocap_env ? mocap_env : std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
+    const std::string mocap = test::mocap_dir();
     BuildOptions bo;
     std::vector<Motion> clips;
     if (fs::exists(mocap + "/02_01.bvh")) {

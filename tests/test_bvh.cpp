@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/mocap_dir.h"
+
 namespace posegraph {
 namespace {
 
@@ -574,10 +576,7 @@ TEST(BvhWrite, WriteIsAtomicAndReadable) {
 
 // --- the CMU data, when present ---------------------------------------------------------------
 
-std::string mocap_dir() {
-  if (const char* e = std::getenv("POSEGRAPH_MOCAP_DIR"); e && *e) return e;
-  return std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
-}
+using test::mocap_dir;
 
 // The "Frames:" value of a BVH file, read naively.
 long declared_frames(const std::string& path) {

@@ -2,7 +2,6 @@
 // command line is checked by CLI11 (exit 2), --version. Cross builds run it through the
 // emulator (POSEGRAPH_EMULATOR).
 #include <gtest/gtest.h>
-#include <stdlib.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -11,6 +10,7 @@
 
 #include "algo/mocap/bvh.h"
 #include "algo/mocap/motion_gen.h"
+#include "tests/test_support.h"
 
 using namespace posegraph;
 namespace fs = std::filesystem;
@@ -38,15 +38,7 @@ CliRun posegraph_cli(const std::string& args) {
   return r;
 }
 
-struct TempFolder {
-  fs::path path;
-  TempFolder() {
-    std::string tmpl = (fs::temp_directory_path() / "posegraph-cli-XXXXXX").string();
-    path = mkdtemp(tmpl.data());
-  }
-  ~TempFolder() { fs::remove_all(path); }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
+using test::TempFolder;
 
 // Two short generated clips; the second has one joint renamed, so its skeleton differs.
 void write_two_skeletons(const TempFolder& d) {

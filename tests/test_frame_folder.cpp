@@ -1,25 +1,19 @@
 // The frame-folder listing shared by the file camera and `posegraph track`.
 #include <gtest/gtest.h>
-#include <stdlib.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "hal/file/frame_folder.h"
+#include "tests/test_support.h"
 
 using namespace posegraph::hal;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct TempFolder {
-  fs::path path;
-  TempFolder() {
-    std::string tmpl = (fs::temp_directory_path() / "posegraph-frames-XXXXXX").string();
-    path = mkdtemp(tmpl.data());
-  }
-  ~TempFolder() { fs::remove_all(path); }
+struct TempFolder : posegraph::test::TempFolder {
   void touch(const std::string& name, const std::string& bytes = "x") const {
     std::ofstream(path / name, std::ios::binary) << bytes;
   }

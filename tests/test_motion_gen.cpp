@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/mocap_dir.h"
+
 namespace posegraph {
 namespace {
 
@@ -66,10 +68,7 @@ std::vector<MotionKind> moving_kinds() {
   return k;
 }
 
-std::string mocap_dir() {
-  if (const char* e = std::getenv("POSEGRAPH_MOCAP_DIR"); e && *e) return e;
-  return std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
-}
+using test::mocap_dir;
 
 Result<Motion> read_cmu_02_01() {
   const std::string path = mocap_dir() + "/02_01.bvh";

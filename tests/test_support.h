@@ -6,20 +6,31 @@
 #include <thread>
 #include <cmath>
 #include <cstdlib>
+#include <stdlib.h>
 #include <cstring>
 #include <filesystem>
 #include <random>
 #include <string>
 
 #include "algo/graph/graph.h"
+#include "tests/mocap_dir.h"
 
 namespace posegraph::test {
 
-// The CMU clips: $POSEGRAPH_MOCAP_DIR, else ../shared/mocap/train beside the checkout.
-inline std::string mocap_dir() {
-  if (const char* e = std::getenv("POSEGRAPH_MOCAP_DIR"); e && *e) return e;
-  return std::string(POSEGRAPH_SOURCE_DIR) + "/../shared/mocap/train";
-}
+// The CMU clips: mocap_dir() (tests/mocap_dir.h).
+
+// A fresh folder under $TMPDIR, removed with everything in it at the end of the scope.
+struct TempFolder {
+  std::filesystem::path path;
+  TempFolder() {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "posegraph-test-XXXXXX").string();
+    path = mkdtemp(tmpl.data());
+  }
+  ~TempFolder() { std::filesystem::remove_all(path); }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
 inline bool have_mocap() { return std::filesystem::exists(mocap_dir() + "/02_01.bvh"); }
 #define POSEGRAPH_REQUIRE_MOCAP()                                                                   \
   do {                                                                                              \
