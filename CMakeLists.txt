@@ -67,6 +67,7 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_subdirectory(hal)
 add_subdirectory(daemon)
 add_subdirectory(systemd)
+add_subdirectory(docs/man)
 
 if(POSEGRAPH_BUILD_TESTS)
   enable_testing()

@@ -56,3 +56,6 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   target_compile_definitions(test_cli PRIVATE POSEGRAPH_EMULATOR="${_cli_emulator}")
 endif()
 add_dependencies(test_cli posegraph)
+# The man pages cover every option --help shows, and render without groff warnings.
+add_test(NAME man_pages COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-man.sh $<TARGET_FILE:posegraph>
+  $<TARGET_FILE:posegraphd> ${PROJECT_BINARY_DIR}/docs/man ${CMAKE_CROSSCOMPILING_EMULATOR})
