@@ -78,6 +78,6 @@ if(POSEGRAPH_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
-install(FILES README.md docs/daemon.md docs/registers.md docs/graph-format.md docs/method-notes.md
+install(FILES README.md docs/daemon.md docs/registers.md docs/graph-format.md docs/method-notes.md docs/architecture.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 include(cmake/Packaging.cmake)
