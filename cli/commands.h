@@ -29,6 +29,7 @@ Command add_render(CLI::App& app);
 Command add_track(CLI::App& app);
 Command add_eval(CLI::App& app);
 Command add_demo(CLI::App& app);
+Command add_plate(CLI::App& app);
 
 // build
 int print_build(const BuildReport& r, const std::string& out);
@@ -39,7 +40,7 @@ int render_clip(const Motion& clip, const CameraModel& cam, double scale, int ev
 
 // track
 struct TrackArgs {
-  std::string graph, input, out, csv, preview;
+  std::string graph, input, out, csv, preview, plate;
   TrackMode mode = TrackMode::Trimmed;
   int lag = 12, preview_every = 1;
   double fps = 0;

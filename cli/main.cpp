@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "Help for every subcommand");
   app.set_version_flag("--version", "posegraph " POSEGRAPH_VERSION);
   const std::vector<Command> commands{add_build(app),  add_info(app), add_export_nodes(app), add_render(app),
-                                      add_track(app), add_eval(app), add_demo(app)};
+                                      add_track(app), add_eval(app), add_demo(app),
+                                      add_plate(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -17,48 +17,14 @@
 #include "algo/track/frame_pipeline.h"
 #include "cli/commands.h"
 #include "cli/common.h"
-#include "hal/file/frame_folder.h"
+#include "cli/frame_source.h"
+#include "algo/vision/plate.h"
 
 namespace posegraph::cli {
 namespace fs = std::filesystem;
 
 #if POSEGRAPH_HAVE_OPENCV
 namespace {
-
-// Frames from a video file or a folder of images (name order), converted to the graph's size.
-class FrameSource {
- public:
-  Status open(const std::string& input) {
-    std::error_code ec;
-    if (fs::is_directory(input, ec)) {
-      hal::FrameFolder folder = hal::list_frame_folder(input);
-      if (folder.problem != hal::FrameFolder::Problem::None) return Error{folder.message};
-      files_ = std::move(folder.files);
-      return {};
-    }
-    if (!fs::exists(input, ec)) return Error{input + ": no such file or folder"};
-    if (!cap_.open(input)) return Error{input + ": OpenCV cannot open this video"};
-    video_ = true;
-    return {};
-  }
-  double fps() { return video_ ? cap_.get(cv::CAP_PROP_FPS) : 0; }
-  // Returns false at the end; err is set when a frame cannot be read.
-  bool next(cv::Mat& frame, std::string& err) {
-    if (video_) return cap_.read(frame);
-    if (i_ >= files_.size()) return false;
-    frame = cv::imread(files_[i_], cv::IMREAD_COLOR);
-    if (frame.empty()) err = files_[i_] + ": cannot decode image";
-    ++i_;
-    return !frame.empty();
-  }
-  std::size_t count() const { return video_ ? 0 : files_.size(); }
-
- private:
-  cv::VideoCapture cap_;
-  bool video_ = false;
-  std::vector<std::string> files_;
-  std::size_t i_ = 0;
-};
 
 cv::Mat to_mat(const Image8& img) {
   return cv::Mat(img.height, img.width, img.channels == 3 ? CV_8UC3 : CV_8UC1, const_cast<std::uint8_t*>(img.data.data()));
@@ -141,6 +107,13 @@ int run_track(const TrackArgs& a) {
   po.tracker.mode = a.mode;
   FramePipeline pipe(*g, po);
   const CameraModel& cam = g->camera();
+  CleanPlate plate;
+  if (!a.plate.empty()) {
+    auto p = CleanPlate::load(a.plate, cam.width, cam.height);
+    if (!p) return fail(p.error());
+    plate = std::move(p).value();
+    pipe.segmenter().set_plate(&plate);
+  }
   const BodyModel model(g->skeleton());
   SilhouetteRenderer renderer(model, cam);
 
@@ -236,6 +209,8 @@ Command add_track(CLI::App& app) {
          "path (trimmed), full (every node) or global (no graph)")
       ->check(CLI::IsMember({"path", "full", "global"}))
       ->default_str("path");
+  cmd->add_option("--plate", a->plate, "Clean plate of the empty scene (from `posegraph plate`)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--preview", a->preview, "Folder for preview pictures");
   cmd->add_option("--preview-every", a->preview_every, "Preview every N-th frame")
       ->capture_default_str()

@@ -131,3 +131,20 @@ TEST(DaemonConfig, ModbusDefaultsAndRangesAreTheServers) {
   EXPECT_EQ(server_error([](ModbusServerConfig& c) { c.max_clients = 256; }), "");
   EXPECT_EQ(server_error([](ModbusServerConfig& c) { c.idle_timeout_ms = 100; }), "");
 }
+
+TEST(DaemonConfig, SegmentSection) {
+  auto r = parse_config(std::string(kMin) + "[segment]\nplate = \"p.pgplate\"\nplate_frames = 12\n"
+                        "ignore = [[0, 300, 80, 180], [600, 0, 40, 40]]\n", "/etc/box.toml");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->plate_path, "/etc/p.pgplate");  // relative to the config file
+  EXPECT_EQ(r->plate_frames, 12);
+  ASSERT_EQ(r->ignore.size(), 2u);
+  EXPECT_EQ(r->ignore[1].x, 600);
+  EXPECT_EQ(r->ignore[0].height, 180);
+  auto bad = parse_config(std::string(kMin) + "[segment]\nignore = [[0, 0, 0, 10]]\n", "box.toml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("box.toml:4: segment.ignore"), std::string::npos) << bad.error();
+  auto outside = parse_config(std::string(kMin) + "[segment]\nignore = [[600, 0, 100, 10]]\n", "box.toml");
+  ASSERT_FALSE(outside.ok());
+  EXPECT_NE(outside.error().find("outside the 640x480 frame"), std::string::npos) << outside.error();
+}
