@@ -135,6 +135,7 @@ int main(int argc, char** argv) {
   legacy.legacy = true;
   Nv12Image nv;
   for (const Condition& cond : conds) {
+    if (!dump_dir.empty() && dump_cond != cond.name) continue;
     SceneOptions so = cond.scene;
     if (cond.prop) so.prop = chair;
     // The plate: four frames of the empty scene (another noise seed each), at the plate's

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "algo/core/image.h"
 #include "algo/core/result.h"
 #include "hal/file/frame_folder.h"
 
@@ -47,6 +48,16 @@ class FrameSource {
   std::vector<std::string> files_;
   std::size_t i_ = 0;
 };
+
+// A BGR24 view of a continuous 8-bit 3-channel image.
+inline FrameView bgr_view(const cv::Mat& m) {
+  FrameView v;
+  v.format = PixelFormat::BGR24;
+  v.width = m.cols, v.height = m.rows;
+  v.planes[0] = m.data;
+  v.strides[0] = static_cast<int>(m.step);
+  return v;
+}
 
 }  // namespace posegraph::cli
 #endif

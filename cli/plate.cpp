@@ -39,11 +39,7 @@ int run_plate(const PlateArgs& a) {
                   std::to_string(frame.rows) + ", the camera is " + std::to_string(cam->width) + "x" +
                   std::to_string(cam->height));
     if (!frame.isContinuous()) frame = frame.clone();
-    FrameView v;
-    v.format = PixelFormat::BGR24;
-    v.width = frame.cols, v.height = frame.rows;
-    v.planes[0] = frame.data;
-    v.strides[0] = static_cast<int>(frame.step);
+    const FrameView v = bgr_view(frame);
     seg.segment(v, sil);
     if (sil.status == SegmentStatus::Person) {
       ++with_person;

@@ -149,11 +149,7 @@ int run_track(const TrackArgs& a) {
       sized = frame;
     }
     if (!sized.isContinuous()) sized = sized.clone();
-    FrameView v;
-    v.format = PixelFormat::BGR24;
-    v.width = sized.cols, v.height = sized.rows;
-    v.planes[0] = sized.data;
-    v.strides[0] = static_cast<int>(sized.step);
+    const FrameView v = bgr_view(sized);
     TrackOutput o;
     const bool got = pipe.process(v, o);
     if (!a.preview.empty()) {
