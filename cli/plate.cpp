@@ -1,6 +1,7 @@
 // posegraph plate: a clean plate (algo/vision/plate.h) from a video or frame folder of the
-// empty scene, for `track --plate` and posegraphd ([segment] plate). Frames in which the
-// segmenter finds a person are left out (and counted); needs OpenCV for decoding.
+// empty scene, for `track --plate` and posegraphd ([segment] plate). Unusable frames are left
+// out; whatever else is in view (furniture, props) is learned into the plate, so the frames
+// must show the scene without anybody. Needs OpenCV for decoding.
 #include <cstdio>
 #include <memory>
 #if POSEGRAPH_HAVE_OPENCV
@@ -41,10 +42,7 @@ int run_plate(const PlateArgs& a) {
     if (!frame.isContinuous()) frame = frame.clone();
     const FrameView v = bgr_view(frame);
     seg.segment(v, sil);
-    if (sil.status == SegmentStatus::Person) {
-      ++with_person;
-      continue;
-    }
+    with_person += sil.status == SegmentStatus::Person;  // furniture counts too: learned
     if (sil.status == SegmentStatus::BadFrame) {
       ++bad;
       continue;
@@ -54,13 +52,14 @@ int run_plate(const PlateArgs& a) {
   if (!err.empty()) return fail(err);
   if (pb.frames() == 0)
     return fail(a.input + ": no frame of the empty scene (" + std::to_string(read) + " read, " +
-                std::to_string(with_person) + " with a person, " + std::to_string(bad) + " unusable)");
+                std::to_string(bad) + " unusable)");
   auto plate = pb.finish();
   if (!plate) return fail(plate.error());
   if (Status s = plate->save(a.out); !s) return fail(s.error());
   const ScreenModel& sc = plate->screen();
-  std::printf("plate %s: %dx%d from %d frames (%d with a person and %d unusable left out); screen Y %d U %d V %d%s\n",
-              a.out.c_str(), plate->width(), plate->height(), plate->frames(), with_person, bad, sc.y, sc.u, sc.v,
+  std::printf("plate %s: %dx%d from %d frames (%d unusable left out; %d showed objects off the screen, now part of "
+              "the plate); screen Y %d U %d V %d%s\n",
+              a.out.c_str(), plate->width(), plate->height(), plate->frames(), bad, with_person, sc.y, sc.u, sc.v,
               sc.valid ? "" : " (no keying screen seen: the plate alone will decide)");
   return 0;
 }
