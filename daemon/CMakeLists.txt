@@ -12,7 +12,7 @@ add_library(posegraph_daemon STATIC
 target_include_directories(posegraph_daemon PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_daemon
   PUBLIC posegraph_track posegraph_hal posegraph_modbus PkgConfig::SYSTEMD
-  PRIVATE posegraph_flags PkgConfig::TOMLPP)
+  PRIVATE posegraph_flags posegraph_toml)
 
 add_executable(posegraphd main.cpp)
 target_link_libraries(posegraphd PRIVATE posegraph_daemon posegraph_flags)

@@ -1,11 +1,12 @@
 #include "config.h"
 
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
+
+#include "algo/core/read_file.h"
+#include "algo/core/toml_input.h"
 
 namespace posegraph::daemon {
 namespace {
@@ -114,13 +115,9 @@ class Table {
 }  // namespace
 
 Result<DaemonConfig> parse_config(std::string_view text, const std::string& name) {
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    return Error{name + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
-                 ": " + std::string(e.description())};
-  }
+  auto parsed = parse_toml(text, name, kMaxConfigBytes);
+  if (!parsed) return Error{parsed.error()};
+  const toml::table& root = *parsed;
   DaemonConfig c;
   c.source = name;
   std::string err;
@@ -215,11 +212,9 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
 }
 
 Result<DaemonConfig> load_config(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Error{path + ": cannot open configuration file"};
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_config(ss.str(), path);
+  auto text = read_regular_file(path, kMaxConfigBytes, "configuration file");
+  if (!text) return Error{text.error()};
+  return parse_config(*text, path);
 }
 
 }  // namespace posegraph::daemon

@@ -27,6 +27,7 @@ posegraph_add_test(test_hal_camera test_hal_camera.cpp LIBS posegraph_hal ${Open
 target_compile_definitions(test_hal_camera PRIVATE POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal)
 posegraph_add_test(test_daemon_config test_daemon_config.cpp LIBS posegraph_daemon)
+posegraph_add_test(test_bounded_input test_bounded_input.cpp LIBS posegraph_daemon posegraph_toml)
 posegraph_add_test(test_frame_queue test_frame_queue.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_daemon test_daemon.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS)
 posegraph_add_test(test_posegraphd test_posegraphd.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS ${OpenCV_LIBS})

@@ -10,6 +10,7 @@
 
 #include "algo/graph/graph.h"
 
+#include "algo/core/read_file.h"
 #include "algo/graph/node_stats.h"
 
 namespace posegraph {
@@ -198,6 +199,14 @@ Result<Graph> make_graph(const GraphContents& c) {
   return Graph::from_bytes(std::move(file.out), "<built graph>");
 }
 
+void seal_graph_bytes(std::span<std::uint8_t> bytes) {
+  if (bytes.size() < kHeaderSize) return;
+  const std::uint64_t size = bytes.size();
+  const std::uint64_t crc = crc32(bytes.data() + kHeaderSize, bytes.size() - kHeaderSize);
+  std::memcpy(bytes.data() + 16, &size, sizeof size);
+  std::memcpy(bytes.data() + 32, &crc, sizeof crc);
+}
+
 Result<Graph> Graph::from_bytes(std::vector<std::uint8_t> bytes, const std::string& name) {
   Graph g;
   g.size_ = bytes.size();
@@ -208,25 +217,13 @@ Result<Graph> Graph::from_bytes(std::vector<std::uint8_t> bytes, const std::stri
 }
 
 Result<Graph> Graph::load(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return Error{path + ": cannot open graph file: " + std::strerror(errno)};
-  const off_t end = ::lseek(fd, 0, SEEK_END);
-  if (end < 0 || ::lseek(fd, 0, SEEK_SET) != 0) {
-    ::close(fd);
-    return Error{path + ": cannot seek: " + std::strerror(errno)};
-  }
   Graph g;
-  g.size_ = static_cast<std::size_t>(end);
-  g.buf_.words.resize((g.size_ + 7) / 8);
-  std::size_t got = 0;
-  while (got < g.size_) {  // one read; the loop only resumes after a signal or short read
-    const ssize_t r = ::read(fd, g.buf_.data() + got, g.size_ - got);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) break;
-    got += static_cast<std::size_t>(r);
-  }
-  ::close(fd);
-  if (got != g.size_) return Error{path + ": short read"};
+  Status st = read_regular_file_into(path, kMaxGraphBytes, "graph file", [&g](std::size_t n) {
+    g.size_ = n;
+    g.buf_.words.resize((n + 7) / 8);
+    return static_cast<void*>(g.buf_.data());
+  });
+  if (!st) return Error{st.error()};
   if (Status s = g.parse(path); !s) return Error{s.error()};
   return g;
 }
@@ -280,9 +277,11 @@ Status Graph::parse(const std::string& name) {
   }
   if (n == 0 || n > (1u << 24)) return fail(name, "node count " + std::to_string(n) + " out of range");
   if (nj == 0 || nj > 4096 || ch > 6 * nj) return fail(name, "skeleton size out of range");
-  if (cw == 0 || chh == 0 || cw % kCoarseBlock || chh % kCoarseBlock || cw * chh > (1u << 20))
+  // Every size product in 64 bits: 32-bit products of file fields can wrap (0x40000010 x 4).
+  const std::uint64_t pixels = std::uint64_t{cw} * chh;
+  if (cw == 0 || chh == 0 || cw % kCoarseBlock || chh % kCoarseBlock || pixels > (1u << 20))
     return fail(name, "canonical size " + std::to_string(cw) + "x" + std::to_string(chh) + " invalid");
-  if (stride < cw * chh || coarse_n != cw * chh / (kCoarseBlock * kCoarseBlock))
+  if (stride < pixels || stride > pixels + kAlign || coarse_n != pixels / (kCoarseBlock * kCoarseBlock))
     return fail(name, "image stride or coarse size inconsistent");
   if (meta_.tpose_node >= n) return fail(name, "T-pose node out of range");
   canon_ = {static_cast<int>(cw), static_cast<int>(chh)};

@@ -118,4 +118,8 @@ struct GraphContents {
 // Computes the statistics and serialises. Fails on inconsistent sizes.
 Result<Graph> make_graph(const GraphContents& c);
 
+// Rewrites the header's file size and checksum to match BYTES (no-op below the 64-byte
+// header): lets tests and the fuzzer build files that get past the checksum check.
+void seal_graph_bytes(std::span<std::uint8_t> bytes);
+
 }  // namespace posegraph

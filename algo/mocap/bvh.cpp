@@ -18,7 +18,7 @@
 #include <limits>
 #include <system_error>
 
-#include <sys/stat.h>
+#include "algo/core/read_file.h"
 
 namespace posegraph {
 
@@ -483,23 +483,9 @@ Result<Motion> parse_bvh(std::string_view text, const std::string& name_for_erro
 }
 
 Result<Motion> read_bvh(const std::string& path, const BvhReadOptions& opt) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return Error{path + ": cannot open file: " + std::strerror(errno)};
-  std::string data;
-  struct stat st {};
-  if (::fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
-    data.reserve(static_cast<std::size_t>(st.st_size));
-  std::array<char, 1 << 16> buf{};
-  for (;;) {
-    const std::size_t n = std::fread(buf.data(), 1, buf.size(), f);
-    data.append(buf.data(), n);
-    if (n < buf.size()) break;
-  }
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) return Error{path + ": cannot read file: " + std::strerror(err)};
-  return parse_bvh(data, path, opt);
+  auto text = read_regular_file(path, kMaxBvhBytes, "BVH file");
+  if (!text) return Error{text.error()};
+  return parse_bvh(*text, path, opt);
 }
 
 std::string format_bvh(const Motion& motion) {

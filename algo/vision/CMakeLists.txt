@@ -5,4 +5,4 @@ posegraph_add_library(posegraph_vision
   segment.cpp
   encode.cpp
   DEPS posegraph_core
-  PRIVATE_DEPS PkgConfig::TOMLPP)
+  PRIVATE_DEPS posegraph_toml)

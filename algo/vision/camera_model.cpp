@@ -4,11 +4,10 @@
 #include <cmath>
 #include <cstdint>
 #include <exception>
-#include <fstream>
-#include <sstream>
 #include <string>
 
-#include <toml++/toml.h>
+#include "algo/core/read_file.h"
+#include "algo/core/toml_input.h"
 
 namespace posegraph {
 namespace {
@@ -153,16 +152,9 @@ class CameraReader {
 }  // namespace
 
 Result<CameraModel> parse_camera(std::string_view toml_text, const std::string& name_for_errors) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, std::string_view(name_for_errors));
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    return Error{name_for_errors + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
-                 ": " + std::string(e.description())};
-  } catch (const std::exception& e) {
-    return Error{name_for_errors + ": " + e.what()};
-  }
+  auto parsed = parse_toml(toml_text, name_for_errors, kMaxCameraBytes);
+  if (!parsed) return Error{parsed.error()};
+  const toml::table& root = *parsed;
   const CameraReader rd(name_for_errors);
 
   for (auto&& [k, v] : root) {
@@ -210,12 +202,9 @@ Result<CameraModel> parse_camera(std::string_view toml_text, const std::string& 
 }
 
 Result<CameraModel> load_camera(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open file"};
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Error{path + ": read error"};
-  return parse_camera(ss.str(), path);
+  auto text = read_regular_file(path, kMaxCameraBytes, "camera file");
+  if (!text) return Error{text.error()};
+  return parse_camera(*text, path);
 }
 
 std::string format_camera(const CameraModel& cam) {
