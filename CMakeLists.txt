@@ -12,6 +12,7 @@ endif()
 option(POSEGRAPH_WERROR "Treat warnings as errors" OFF)
 option(POSEGRAPH_BUILD_TESTS "Build the unit and integration tests" ON)
 option(POSEGRAPH_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(POSEGRAPH_FUZZ "Build the libFuzzer targets (tests/fuzz; clang, ASan+UBSan, own build folder)" OFF)
 
 include(GNUInstallDirs)
 include(cmake/PosegraphHelpers.cmake)
@@ -24,6 +25,16 @@ target_compile_options(posegraph_flags INTERFACE
   # Bit-identical results across builds and architectures: no fused multiply-add contraction.
   -ffp-contract=off
   $<$<BOOL:${POSEGRAPH_WERROR}>:-Werror>)
+
+# The fuzz build instruments everything it links (scripts/fuzz.sh configures it).
+if(POSEGRAPH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "POSEGRAPH_FUZZ needs clang (libFuzzer): configure with CXX=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(PkgConfig REQUIRED)
 # OpenCV is used only by the CLI, the file camera backend (hal/file) and some tests; algo and
@@ -72,6 +83,9 @@ if(POSEGRAPH_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(POSEGRAPH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(POSEGRAPH_BUILD_BENCH)
   find_package(benchmark REQUIRED)

@@ -13,5 +13,6 @@ apt-get install -y -qq --no-install-recommends \
   libmodbus-dev libgpiod-dev libcamera-dev libsystemd-dev systemd \
   mbpoll python3-pymodbus mmdebstrap dpkg-dev \
   libgtest-dev libgmock-dev googletest libbenchmark-dev \
+  clang-14 libclang-rt-14-dev \
   >/dev/null
 echo "install-deps.sh: dependencies installed"
