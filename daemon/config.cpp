@@ -156,6 +156,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   mb.strings("allow", c.allow);
   mb.integer("max_clients", c.max_clients, 1, 256);
   mb.integer("idle_timeout_ms", c.idle_timeout_ms, 100, 86400000);
+  mb.integer("evict_idle_ms", c.evict_idle_ms, 0, 86400000);
   mb.boolean("allow_writes", c.allow_writes);
   mb.strings("joints", c.joints);
   mb.boolean("floats", c.floats);

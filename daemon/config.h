@@ -45,6 +45,7 @@ struct DaemonConfig {
   std::vector<std::string> allow;
   int max_clients = 16;
   int idle_timeout_ms = 60000;
+  int evict_idle_ms = 5000;  // when full, a new client evicts one idle this long (0 = never)
   bool allow_writes = false;
   std::vector<std::string> joints;  // empty = the major joints
   bool floats = false;

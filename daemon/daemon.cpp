@@ -65,6 +65,7 @@ Status Daemon::start() {
     mc.allow = cfg_.allow;
     mc.max_clients = cfg_.max_clients;
     mc.idle_timeout_ms = cfg_.idle_timeout_ms;
+    mc.evict_idle_ms = cfg_.evict_idle_ms;
     mc.allow_writes = cfg_.allow_writes;
     mc.layout.joint_count = static_cast<int>(joints_.joints.size());
     mc.layout.floats = cfg_.floats;
@@ -317,9 +318,11 @@ void Daemon::vision_loop() {
       if (err != ErrorCode::None)
         std::snprintf(note, sizeof note, "STATUS=fault: %s", error_code_name(err));
       else
-        std::snprintf(note, sizeof note, "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped",
+        std::snprintf(note, sizeof note,
+                      "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped, modbus %d clients %llu evicted",
                       (st & kStatusTracking) ? "tracking" : (st & kStatusNoPerson) ? "no person" : "searching", snap.node,
-                      snap.confidence / 10000.0, snap.sequence, snap.dropped);
+                      snap.confidence / 10000.0, snap.sequence, snap.dropped, modbus_ ? modbus_->counters().clients : 0,
+                      static_cast<unsigned long long>(modbus_ ? modbus_->counters().evicted : 0));
       parts_.notifier.notify(note);
       last_status_note = now;
     }

@@ -276,7 +276,7 @@ struct ModbusServer::Impl {
   modbus_mapping_t* map = nullptr;
   LogLimiter limiter;
 
-  std::atomic<std::uint64_t> n_requests{0}, n_exceptions{0}, n_refused{0}, n_timeouts{0},
+  std::atomic<std::uint64_t> n_requests{0}, n_exceptions{0}, n_refused{0}, n_evicted{0}, n_timeouts{0},
       n_garbage{0}, n_accepted{0}, n_send_failures{0};
   std::atomic<int> n_clients{0};
 };
@@ -290,6 +290,7 @@ Status ModbusServer::Impl::start() {
     return Error{"modbus: unit id " + std::to_string(cfg.unit_id) + " is not 0..255"};
   if (cfg.max_clients < 1 || cfg.max_clients > 1024)
     return Error{"modbus: max_clients " + std::to_string(cfg.max_clients) + " is not 1..1024"};
+  if (cfg.evict_idle_ms < 0) return Error{"modbus: evict_idle_ms must not be negative (0 = never evict)"};
   if (cfg.idle_timeout_ms < 1)
     return Error{"modbus: idle_timeout_ms must be positive (a vanished PLC holds its slot)"};
   if (cfg.frame_timeout_ms < 1) return Error{"modbus: frame_timeout_ms must be positive"};
@@ -446,6 +447,21 @@ void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::
   }
   auto slot =
       std::find_if(clients.begin(), clients.end(), [](const Client& c) { return !c.fd.valid(); });
+  if (slot == clients.end() && cfg.evict_idle_ms > 0) {
+    // Full: evict the least recently active client, if it has been idle past the grace time.
+    auto lru = std::min_element(clients.begin(), clients.end(), [](const Client& a, const Client& b) {
+      return a.last_request < b.last_request;
+    });
+    const auto idle = std::chrono::duration_cast<std::chrono::milliseconds>(now - lru->last_request);
+    if (idle.count() >= cfg.evict_idle_ms) {
+      ++n_evicted;
+      if (log_ok())
+        modbus_log(Level::Warn, "evicted %s (no request for %lld ms) to make room for %s (max_clients %d)",
+                   lru->peer, static_cast<long long>(idle.count()), peer, cfg.max_clients);
+      drop(*lru);
+      slot = lru;
+    }
+  }
   if (slot == clients.end()) {
     ++n_refused;
     if (log_ok())
@@ -455,6 +471,13 @@ void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::
   }
   const int one = 1;
   ::setsockopt(conn.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // replies go out at once
+  // Keepalive: a peer that vanished (power cut, reboot) is found within about a minute even
+  // when the idle timeout is long and no other client needs the slot.
+  const int idle_s = 30, interval_s = 10, probes = 3;
+  ::setsockopt(conn.get(), SOL_SOCKET, SO_KEEPALIVE, &one, sizeof one);
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPIDLE, &idle_s, sizeof idle_s);
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPINTVL, &interval_s, sizeof interval_s);
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPCNT, &probes, sizeof probes);
   slot->fd = std::move(conn);
   slot->len = 0;
   slot->last_request = now;
@@ -671,6 +694,7 @@ ModbusServer::Counters ModbusServer::counters() const {
   c.requests = impl_->n_requests.load();
   c.exceptions = impl_->n_exceptions.load();
   c.refused = impl_->n_refused.load();
+  c.evicted = impl_->n_evicted.load();
   c.timeouts = impl_->n_timeouts.load();
   c.garbage = impl_->n_garbage.load();
   c.accepted = impl_->n_accepted.load();

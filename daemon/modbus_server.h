@@ -35,7 +35,11 @@ struct ModbusServerConfig {
   // ("192.168.1.0/24", "fd00::/8"). Empty = everyone. IPv4 clients reaching a "::" socket
   // (::ffff:a.b.c.d) match IPv4 entries.
   std::vector<std::string> allow;
-  int max_clients = 16;         // further connections are accepted and closed at once
+  int max_clients = 16;         // further connections are accepted and closed at once, unless
+  // one can evict: with every slot taken, a new (allowed) connection evicts the least recently
+  // active client that has had no complete request for at least this long, so a PLC that
+  // rebooted is not locked out by its own half-open connections. 0 = never evict.
+  int evict_idle_ms = 5000;
   int idle_timeout_ms = 30000;  // a client without a complete request for this long is closed
   int frame_timeout_ms = 1000;  // a started request must be complete within this, else closed
   bool allow_writes = false;    // FC06/FC16 to the control block
@@ -48,6 +52,7 @@ class ModbusServer {
     std::uint64_t requests = 0;       // complete requests received (answered or not)
     std::uint64_t exceptions = 0;     // exception replies sent
     std::uint64_t refused = 0;        // connections refused: allow list or max_clients
+    std::uint64_t evicted = 0;        // idle clients closed to make room for a new connection
     std::uint64_t timeouts = 0;       // clients closed for idleness
     std::uint64_t garbage = 0;        // clients closed for not speaking Modbus/TCP
     std::uint64_t accepted = 0;       // connections accepted into a client slot

@@ -84,3 +84,12 @@ TEST(DaemonConfig, MissingFile) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("/nonexistent/posegraphd.toml"), std::string::npos);
 }
+
+TEST(DaemonConfig, EvictionGraceTime) {
+  auto r = parse_config(std::string(kMin) + "[modbus]\nevict_idle_ms = 250\n", "box.toml");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->evict_idle_ms, 250);
+  EXPECT_EQ(parse_config(kMin, "box.toml")->evict_idle_ms, 5000);
+  const std::string e = err_of(std::string(kMin) + "[modbus]\nevict_idle_ms = -1\n");
+  EXPECT_NE(e.find("box.toml:4: modbus.evict_idle_ms: -1 is out of range 0..86400000"), std::string::npos) << e;
+}

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <modbus.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -618,6 +619,96 @@ TEST(ModbusServer, SeventeenthConnectionIsRefused) {
   RawClient again(h.port());
   ASSERT_TRUE(again.send(adu(1, 1, pdu4(0x04, 0, 1))));
   EXPECT_EQ(again.read_adu().size(), 11u);
+}
+
+// Issue 10, case 6: a PLC that rebooted left a silent half-open connection; with the server
+// full, the replacement poller evicts it (idle past evict_idle_ms) instead of being refused,
+// and the fifteen active pollers are untouched. An active client is never evicted.
+TEST(ModbusServer, FullServerEvictsTheIdleClientForANewPoller) {
+  ModbusServerConfig cfg = make_config(1, false);
+  ASSERT_EQ(cfg.max_clients, 16);
+  cfg.idle_timeout_ms = 60000;  // the silent one would hold its slot this long
+  cfg.evict_idle_ms = 1500;
+  Harness h(cfg);
+  ASSERT_TRUE(h.ok) << h.error;
+  const auto t0 = std::chrono::steady_clock::now();
+  RawClient silent(h.port());
+  ASSERT_TRUE(silent.connected());
+  ASSERT_TRUE(eventually([&] { return h.counters().clients == 1; }));
+  std::vector<std::unique_ptr<MbClient>> pollers;
+  for (int i = 0; i < 15; ++i) {
+    pollers.push_back(std::make_unique<MbClient>(h.port()));
+    ASSERT_TRUE(pollers.back()->connected()) << i;
+  }
+  auto poll_all = [&] {
+    for (auto& p : pollers)
+      if (p->read(true, 0, 4).size() != 4) return false;
+    return true;
+  };
+  ASSERT_TRUE(poll_all());
+  ASSERT_EQ(h.counters().clients, 16);
+  // Within the grace time nobody is evicted: the newcomer is refused (checked only if this
+  // machine got here within the grace time).
+  int refused = 0;
+  if (std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(cfg.evict_idle_ms / 2)) {
+    RawClient early(h.port());
+    EXPECT_TRUE(early.closed_by_server());
+    EXPECT_EQ(h.counters().evicted, 0u);
+    EXPECT_EQ(h.counters().refused, 1u);
+    refused = 1;
+  }
+  // Keep the fifteen polling past the grace time; the silent one is now the idle one.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(2 * cfg.evict_idle_ms);
+  while (std::chrono::steady_clock::now() < until) {
+    ASSERT_TRUE(poll_all());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  MbClient replacement(h.port());
+  ASSERT_TRUE(replacement.connected());
+  EXPECT_EQ(replacement.read(true, 0, 4).size(), 4u) << modbus_strerror(replacement.err);
+  EXPECT_TRUE(silent.closed_by_server());
+  EXPECT_TRUE(poll_all());
+  const auto cn = h.counters();
+  EXPECT_EQ(cn.evicted, 1u);
+  EXPECT_EQ(cn.clients, 16);
+  EXPECT_EQ(cn.refused, static_cast<std::uint64_t>(refused));
+  // All sixteen are active now: one more is refused, nobody evicted.
+  RawClient extra(h.port());
+  EXPECT_TRUE(extra.closed_by_server());
+  EXPECT_EQ(h.counters().evicted, 1u);
+  EXPECT_TRUE(poll_all());
+  EXPECT_EQ(replacement.read(true, 0, 4).size(), 4u);
+}
+
+TEST(ModbusServer, ClientSocketsHaveKeepalive) {
+  const ModbusServerConfig cfg = make_config(1, false);
+  Harness h(cfg);
+  ASSERT_TRUE(h.ok) << h.error;
+  RawClient c(h.port());
+  ASSERT_TRUE(c.send(adu(1, 1, pdu4(0x04, 0, 1))));
+  ASSERT_EQ(c.read_adu().size(), 11u);
+  // The server's end of the connection: find it among our own descriptors by peer address.
+  sockaddr_in mine{};
+  socklen_t ml = sizeof mine;
+  ASSERT_EQ(::getsockname(c.fd(), reinterpret_cast<sockaddr*>(&mine), &ml), 0);
+  int found = 0;
+  for (int fd = 3; fd < 1024; ++fd) {
+    sockaddr_in peer{};
+    socklen_t pl = sizeof peer;
+    if (::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &pl) != 0 || peer.sin_port != mine.sin_port ||
+        fd == c.fd())
+      continue;
+    int on = 0, idle = 0;
+    socklen_t l = sizeof on;
+    ASSERT_EQ(::getsockopt(fd, SOL_SOCKET, SO_KEEPALIVE, &on, &l), 0);
+    l = sizeof idle;
+    ASSERT_EQ(::getsockopt(fd, IPPROTO_TCP, TCP_KEEPIDLE, &idle, &l), 0);
+    EXPECT_EQ(on, 1);
+    EXPECT_GT(idle, 0);
+    EXPECT_LE(idle, 60);
+    ++found;
+  }
+  EXPECT_EQ(found, 1);
 }
 
 TEST(ModbusServer, IdleAndIncompleteClientsAreClosed) {
