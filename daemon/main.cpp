@@ -1,9 +1,11 @@
 // posegraphd: the capture daemon. This is the one place that chooses backends and assembles
 // the daemon; everything else receives its parts by reference.
 #include <signal.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <memory>
 #include <string>
 
@@ -65,6 +67,8 @@ int load(const std::string& path, Loaded& out) {
   return 0;
 }
 
+void stop_during_startup(int) { _exit(0); }
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -88,17 +92,26 @@ int main(int argc, char** argv) {
     }
   }
 
-  // Signals are taken synchronously by the main thread; every thread started later inherits
-  // the mask. Modbus peers that vanish must not kill us with SIGPIPE.
+  // Modbus peers that vanish must not kill us with SIGPIPE.
+  signal(SIGPIPE, SIG_IGN);
+  // While loading (a large graph, a slow disk) SIGTERM/SIGINT end the process at once with the
+  // documented clean-stop code; loading writes nothing, so there is nothing to undo.
+  signal(SIGTERM, stop_during_startup);
+  signal(SIGINT, stop_during_startup);
+  Loaded l;
+  try {
+    if (int rc = load(config, l); rc) return rc;
+  } catch (const std::exception& e) {  // out of memory; every other failure is a Result
+    std::fprintf(stderr, "posegraphd: %s: cannot load: %s\n", config.c_str(), e.what());
+    return 1;
+  }
+  // From here on signals are taken synchronously by the main thread; every thread started
+  // later inherits the mask.
   sigset_t sigs;
   sigemptyset(&sigs);
   sigaddset(&sigs, SIGTERM);
   sigaddset(&sigs, SIGINT);
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-
-  Loaded l;
-  if (int rc = load(config, l); rc) return rc;
   if (check) {
     std::printf("%s: OK (graph %s: %d nodes; camera %s %dx%d; modbus %s:%d unit %d%s)\n", config.c_str(),
                 l.cfg.graph_path.c_str(), l.graph.node_count(), l.cfg.camera_backend.c_str(), l.cfg.width,

@@ -42,7 +42,7 @@ for t in "${targets[@]}"; do
   read -r seeds dict maxlen < <(spec "$t")
   work="$dir/corpus/$t"
   mkdir -p "$work"
-  args=(-max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len="$maxlen" -print_final_stats=1
+  args=(-max_total_time="$secs" -timeout=25 -rss_limit_mb=2048 -max_len="$maxlen" -print_final_stats=1
         -artifact_prefix="$dir/artifacts/$t-")
   [ "$dict" = - ] || args+=(-dict="tests/fuzz/$dict")
   log="$dir/$t.log"

@@ -193,6 +193,64 @@ TEST(Posegraphd, ConfigErrorsExit78WithFileLineAndKey) {
 
 // Test 7: the libcamera backend with no camera: a clear error and FAULT, not a crash; and
 // test 4: SIGTERM stops it cleanly (exit 0) within a second.
+// Issue 10, cases 2-4: files that are not regular or not sane are configuration errors (78)
+// naming the file, even under --check-config, and are refused before they are read.
+TEST(Posegraphd, BadInputFilesExit78NamingTheFile) {
+  std::string out;
+  const std::string dir = (workdir() / "frames").string();
+  const std::string as_dir = write_config("graph_dir.toml", "[graph]\npath = \"" + dir + "\"\n");
+  EXPECT_EQ(run({"--check-config", as_dir}, out, "graph_dir"), kExitConfig) << out;
+  EXPECT_NE(out.find(as_dir + ": graph.path: " + dir + ": cannot read graph file: is a directory"), std::string::npos)
+      << out;
+  EXPECT_EQ(run({"--check-config", "/dev/zero"}, out, "dev_zero"), kExitConfig) << out;
+  EXPECT_NE(out.find("/dev/zero: cannot read configuration file: is a character device"), std::string::npos) << out;
+  const std::string fifo = (workdir() / "config.fifo").string();
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(run({"--config", fifo}, out, "fifo"), kExitConfig) << out;  // no writer: must not hang
+  EXPECT_NE(out.find(fifo + ": cannot read configuration file: is a FIFO"), std::string::npos) << out;
+  std::string deep = graph_section() + "a";
+  for (int i = 0; i < 40000; ++i) deep += ".a";
+  const std::string deep_cfg = write_config("deep.toml", deep + " = 1\n");
+  EXPECT_EQ(run({"--check-config", deep_cfg}, out, "deep"), kExitConfig) << out;
+  EXPECT_NE(out.find(deep_cfg + ":3:"), std::string::npos) << out;
+  const std::string odd = write_config("odd.toml", graph_section() + "a\xC2\xA1= 1\n");
+  EXPECT_EQ(run({"--check-config", odd}, out, "odd"), kExitConfig) << out;
+  EXPECT_NE(out.find(odd + ":3:2: non-ASCII character U+00A1"), std::string::npos) << out;
+}
+
+// SIGTERM while a large graph is still being read and checked: the daemon stops at once.
+TEST(Posegraphd, SigtermDuringStartupStopsWithinOneSecond) {
+  // 1 GiB with a valid header (sparse: costs no disk); reading and checksumming it takes seconds.
+  std::vector<char> header(64);
+  std::ifstream((workdir() / "g.pgraph").string(), std::ios::binary).read(header.data(), 64);
+  const std::uint64_t size = std::uint64_t{1} << 30;
+  std::memcpy(header.data() + 16, &size, sizeof size);
+  const std::string big = (workdir() / "big.pgraph").string();
+  std::ofstream(big, std::ios::binary).write(header.data(), 64);
+  ASSERT_EQ(::truncate(big.c_str(), static_cast<off_t>(size)), 0);
+  const std::string cfg = write_config("big.toml", "[graph]\npath = \"" + big + "\"\n");
+  Proc p = spawn({"--config", cfg}, "big");
+  // Wait until it is reading the graph (its descriptor is open), so the signal comes mid-load.
+  auto reading = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator("/proc/" + std::to_string(p.pid) + "/fd", ec))
+      if (fs::read_symlink(e.path(), ec) == big) return true;
+    return false;
+  };
+  ASSERT_TRUE(eventually(reading)) << p.stderr_text();
+  ASSERT_EQ(wait_exit(p.pid, 0), -1) << "finished loading 1 GiB at once: " << p.stderr_text();
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(p.pid, SIGTERM);
+  const int rc = wait_exit(p.pid, 5000);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (rc < 0) kill(p.pid, SIGKILL), waitpid(p.pid, nullptr, 0);
+  ::unlink(big.c_str());
+  EXPECT_EQ(rc, 0) << p.stderr_text();
+  std::printf("  SIGTERM during start-up -> exit in %.3f s\n", secs);
+  EXPECT_LT(secs, 1.0);  // the unit's stop contract, as for a running daemon
+}
+
 TEST(Posegraphd, NoCameraIsAFaultAndSigtermStopsCleanly) {
   const int port = free_port();
   const std::string cfg = write_config(
