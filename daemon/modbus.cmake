@@ -7,6 +7,7 @@ pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET GLOBAL libmodbus)
 
 add_library(posegraph_modbus STATIC
   ${CMAKE_CURRENT_LIST_DIR}/registers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/modbus_request.cpp
   ${CMAKE_CURRENT_LIST_DIR}/modbus_server.cpp)
 target_include_directories(posegraph_modbus PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_modbus PRIVATE posegraph_flags PkgConfig::MODBUS)

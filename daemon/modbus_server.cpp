@@ -1,5 +1,7 @@
 #include "daemon/modbus_server.h"
 
+#include "daemon/modbus_request.h"
+
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <modbus.h>
@@ -193,10 +195,6 @@ std::string endpoint(const std::string& host, int port) {
 
 // ---- protocol constants ----------------------------------------------------------------------
 
-constexpr int kMbapSize = 7;                        // transaction, protocol, length, unit id
-constexpr int kMaxAdu = MODBUS_TCP_MAX_ADU_LENGTH;  // 260 = 7 + 253 PDU bytes
-constexpr int kMinMbapLength = 2;                   // unit id + function code
-constexpr int kMaxMbapLength = kMaxAdu - 6;         // 254
 constexpr int kMaxAcceptsPerPoll = 64;
 
 std::uint16_t be16(const std::uint8_t* p) {
@@ -256,10 +254,6 @@ struct ModbusServer::Impl {
   void drop(Client& c);
   bool log_ok() { return limiter.allow(Clock::now()); }
 
-  bool unit_accepted(int unit) const {
-    return unit == cfg.unit_id || unit == 0 || unit == MODBUS_TCP_SLAVE;
-  }
-
   ModbusServerConfig cfg;
   const SnapshotStore& store;
   ControlRequests& control;
@@ -269,6 +263,7 @@ struct ModbusServer::Impl {
   Fd reserve_fd;  // spare descriptor: released to accept-and-close when out of descriptors
   std::atomic<int> bound_port{0};
   int block_size = 0;
+  RequestRules rules;
   std::vector<Client> clients;  // max_clients slots, allocated by start()
   std::vector<pollfd> pfds;
   std::vector<int> pfd_slot;
@@ -306,6 +301,7 @@ Status ModbusServer::Impl::start() {
     allow.push_back(n);
   }
   block_size = pose_block_size(cfg.layout);
+  rules = RequestRules{cfg.unit_id, cfg.allow_writes, block_size};
 
   if (!ctx) ctx = modbus_new_tcp("127.0.0.1", MODBUS_TCP_DEFAULT_PORT);
   if (!ctx)
@@ -520,24 +516,17 @@ void ModbusServer::Impl::process(Client& c, Clock::time_point now) {
   int off = 0;
   while (c.len - off >= kMbapSize) {
     const std::uint8_t* h = c.buf.data() + off;
-    const int protocol = be16(h + 2), length = be16(h + 4);
-    if (protocol != 0 || length < kMinMbapLength || length > kMaxMbapLength) {
+    const char* why = "";
+    const int adu = modbus_adu_length(h, c.len - off, &why);
+    if (adu < 0) {
       ++n_garbage;
       if (log_ok())
-        modbus_log(Level::Warn, "%s: not Modbus/TCP (protocol id %d, length %d), closing", c.peer,
-                   protocol, length);
+        modbus_log(Level::Warn, "%s: %s (protocol id %d, length %d, function 0x%02X), closing", c.peer, why,
+                   be16(h + 2), be16(h + 4), c.len - off > 7 ? h[7] : 0);
       drop(c);
       return;
     }
-    const int adu = 6 + length;
-    if (c.len - off < adu) break;
-    if (h[7] >= 0x80) {  // exception codes are not requests; no valid reply exists
-      ++n_garbage;
-      if (log_ok())
-        modbus_log(Level::Warn, "%s: function code 0x%02X is not a request, closing", c.peer, h[7]);
-      drop(c);
-      return;
-    }
+    if (adu == 0) break;
     if (!serve(c, h, adu)) return;  // dropped
     c.last_request = now;
     off += adu;
@@ -553,53 +542,21 @@ void ModbusServer::Impl::process(Client& c, Clock::time_point now) {
 // answers normally. Returns false when the client was dropped.
 bool ModbusServer::Impl::serve(Client& c, const std::uint8_t* adu, int n) {
   ++n_requests;
-  const int unit = adu[6], function = adu[7], pdu = n - kMbapSize;
-  if (!unit_accepted(unit)) return reply_exception(c, adu, MODBUS_EXCEPTION_GATEWAY_TARGET);
-  switch (function) {
-    case MODBUS_FC_READ_HOLDING_REGISTERS:
-    case MODBUS_FC_READ_INPUT_REGISTERS: {
-      if (pdu != 5) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const int address = be16(adu + 8), quantity = be16(adu + 10);
-      if (quantity < 1 || quantity > MODBUS_MAX_READ_REGISTERS)
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const bool pose = address + quantity <= block_size;
-      const bool ctl =
-          function == MODBUS_FC_READ_HOLDING_REGISTERS && control_range(address, quantity);
-      if (!pose && !ctl) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
+  const RequestVerdict v = check_modbus_request(adu, n, rules);
+  switch (v.kind) {
+    case RequestVerdict::Exception:
+      return reply_exception(c, adu, v.exception);
+    case RequestVerdict::Read:
       fill_mapping();
       return reply(c, adu, n);
-    }
-    case MODBUS_FC_WRITE_SINGLE_REGISTER: {
-      if (!cfg.allow_writes) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
-      if (pdu != 5) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const int address = be16(adu + 8);
-      const std::uint16_t value = be16(adu + 10);
-      if (!control_range(address, 1))
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
-      if (!control_value_valid(address, value))
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      apply_control_write(address, value, control);
+    case RequestVerdict::WriteSingle:
+      apply_control_write(v.address, be16(adu + 10), control);
       return reply(c, adu, n);
-    }
-    case MODBUS_FC_WRITE_MULTIPLE_REGISTERS: {
-      if (!cfg.allow_writes) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
-      if (pdu < 6) return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      const int address = be16(adu + 8), quantity = be16(adu + 10), bytes = adu[12];
-      if (quantity < 1 || quantity > MODBUS_MAX_WRITE_REGISTERS || bytes != 2 * quantity ||
-          pdu != 6 + bytes)
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      if (!control_range(address, quantity))
-        return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS);
-      for (int i = 0; i < quantity; ++i)
-        if (!control_value_valid(address + i, be16(adu + 13 + 2 * i)))
-          return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE);
-      for (int i = 0; i < quantity; ++i)
-        apply_control_write(address + i, be16(adu + 13 + 2 * i), control);
+    case RequestVerdict::WriteMultiple:
+      for (int i = 0; i < v.quantity; ++i) apply_control_write(v.address + i, be16(adu + 13 + 2 * i), control);
       return reply(c, adu, n);
-    }
-    default:
-      return reply_exception(c, adu, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);
   }
+  return false;
 }
 
 // One snapshot copy per request: the whole reply comes from it.

@@ -12,7 +12,7 @@ shift || true
 dir=${POSEGRAPH_FUZZ_BUILD:-build-fuzz}
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(fuzz_bvh fuzz_graph fuzz_graph_sealed fuzz_camera fuzz_daemon_config
-                                     fuzz_segment)
+                                     fuzz_segment fuzz_modbus)
 for tool in clang++-14 cmake ninja; do
   command -v "$tool" >/dev/null || { echo "fuzz.sh: $tool not found (run scripts/install-deps.sh)" >&2; exit 1; }
 done

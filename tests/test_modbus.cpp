@@ -3,6 +3,7 @@
 // and many clients at once. Servers bind 127.0.0.1 port 0 (a free port), so tests can run in
 // parallel. Every client wait is bounded (kTimeoutMs); no assertion depends on speed.
 #include "daemon/modbus_server.h"
+#include "daemon/modbus_request.h"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -931,4 +932,37 @@ TEST(ModbusServer, SixteenPollingClientsUnaffectedBySilentAndGarbageClients) {
   EXPECT_EQ(cn.accepted, 19u);
   EXPECT_EQ(cn.send_failures, 0u);
   EXPECT_GE(cn.requests, static_cast<std::uint64_t>(total));
+}
+
+// The framing and request checks the server answers by, as pure functions (also fuzzed:
+// tests/fuzz/fuzz_modbus.cpp).
+TEST(ModbusRequest, FramingAndVerdictsWithoutSockets) {
+  const Bytes read = adu(7, 1, pdu4(0x04, 2, 3));
+  const char* why = "";
+  for (int n = 0; n < static_cast<int>(read.size()); ++n) EXPECT_EQ(modbus_adu_length(read.data(), n, &why), 0) << n;
+  ASSERT_EQ(modbus_adu_length(read.data(), static_cast<int>(read.size()), &why), 12);
+  Bytes bad = read;
+  bad[2] = 1;  // protocol id
+  EXPECT_EQ(modbus_adu_length(bad.data(), static_cast<int>(bad.size()), &why), -1);
+  EXPECT_STREQ(why, "not Modbus/TCP");
+  bad = read;
+  bad[7] = 0x84;  // an exception code is not a request
+  EXPECT_EQ(modbus_adu_length(bad.data(), static_cast<int>(bad.size()), &why), -1);
+  RequestRules rules;
+  rules.pose_block_size = 10;
+  RequestVerdict v = check_modbus_request(read.data(), 12, rules);
+  EXPECT_EQ(v.kind, RequestVerdict::Read);
+  EXPECT_EQ(v.address, 2);
+  EXPECT_EQ(v.quantity, 3);
+  v = check_modbus_request(adu(1, 1, pdu4(0x04, 8, 3)).data(), 12, rules);  // past the block
+  EXPECT_EQ(v.kind, RequestVerdict::Exception);
+  EXPECT_EQ(v.exception, 2);
+  v = check_modbus_request(adu(1, 9, pdu4(0x04, 0, 1)).data(), 12, rules);  // not our unit
+  EXPECT_EQ(v.exception, 0x0B);
+  const Bytes write = adu(1, 1, pdu4(0x06, reg::kControlBase, 1));
+  EXPECT_EQ(check_modbus_request(write.data(), 12, rules).exception, 1);  // writes not allowed
+  rules.allow_writes = true;
+  v = check_modbus_request(write.data(), 12, rules);
+  EXPECT_EQ(v.kind, RequestVerdict::WriteSingle);
+  EXPECT_EQ(v.address, reg::kControlBase);
 }

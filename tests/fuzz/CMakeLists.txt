@@ -15,6 +15,7 @@ posegraph_add_fuzzer(fuzz_graph_sealed posegraph_graph)
 posegraph_add_fuzzer(fuzz_camera posegraph_vision)
 posegraph_add_fuzzer(fuzz_segment posegraph_vision)
 posegraph_add_fuzzer(fuzz_daemon_config posegraph_daemon)
+posegraph_add_fuzzer(fuzz_modbus posegraph_modbus)
 
 get_property(_all GLOBAL PROPERTY POSEGRAPH_FUZZERS)
 add_custom_target(fuzzers DEPENDS ${_all})
