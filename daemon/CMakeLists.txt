@@ -5,6 +5,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/modbus.cmake)
 add_library(posegraph_daemon STATIC
   config.cpp
   daemon.cpp
+  frame_log.cpp
   frame_queue.cpp
   log.cpp
   notify.cpp

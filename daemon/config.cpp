@@ -179,6 +179,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
 
   Table lg(top.sub("log"), "log.", name, err);
   lg.str("level", c.log_level, {"debug", "info", "warn", "error"});
+  lg.str("frames", c.frames_log);
   lg.finish();
   top.finish();
   if (!err.empty()) return Error{err};
@@ -196,6 +197,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   };
   resolve(c.graph_path);
   resolve(c.file_path);
+  resolve(c.frames_log);
   if (c.camera_backend == "file" && c.file_path.empty())
     return Error{line_of("camera") + "camera.file: missing key (required with backend = \"file\")"};
   if (c.retry_max_ms < c.retry_initial_ms)

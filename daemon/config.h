@@ -61,6 +61,7 @@ struct DaemonConfig {
 
   // [log]
   std::string log_level = "info";
+  std::string frames_log;  // one line per processed frame (daemon/frame_log.h); "" = off
 };
 
 Result<DaemonConfig> load_config(const std::string& path);

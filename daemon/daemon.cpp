@@ -73,6 +73,8 @@ Status Daemon::start() {
     modbus_ = std::make_unique<ModbusServer>(mc, store_, control_);
     if (Status s = modbus_->start(); !s) return s;
   }
+  if (!cfg_.frames_log.empty())
+    if (Status s = frame_log_.open(cfg_.frames_log); !s) return s;
   if (parts_.gpio && parts_.gpio->open() != 0) {
     gpio_fault_ = true;
     log(LogLevel::Error, "gpio", "%s (continuing without status lines)", parts_.gpio->message().c_str());
@@ -101,6 +103,7 @@ void Daemon::stop() {
   if (capture_.joinable()) capture_.join();
   if (vision_.joinable()) vision_.join();
   if (modbus_thread_.joinable()) modbus_thread_.join();
+  frame_log_.close();
   if (parts_.gpio && !gpio_fault_) parts_.gpio->close();
   started_ = false;
   log(LogLevel::Info, "daemon", "stopped");
@@ -307,6 +310,7 @@ void Daemon::vision_loop() {
     snap.dropped = static_cast<std::uint32_t>(queue_.dropped());
     snap.joint_count = static_cast<std::uint16_t>(joints_.joints.size());
     store_.publish(snap);
+    if (f) frame_log_.write(snap, static_cast<int>(joints_.joints.size()));
     if (lines) lines->update(st, any_processed && now - last_processed < 600'000'000ull);
 
     // The watchdog is fed from this loop only, so a hung vision loop gets the daemon restarted.

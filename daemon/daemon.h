@@ -16,6 +16,7 @@
 #include "algo/graph/graph.h"
 #include "algo/core/result.h"
 #include "config.h"
+#include "frame_log.h"
 #include "frame_queue.h"
 #include "hal/camera.h"
 #include "hal/clock.h"
@@ -77,6 +78,7 @@ class Daemon {
   SnapshotStore store_;
   ControlRequests control_;
   std::unique_ptr<ModbusServer> modbus_;
+  FrameLog frame_log_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> streaming_{false};
   std::atomic<ErrorCode> camera_error_{ErrorCode::None};

@@ -32,6 +32,7 @@ posegraph_add_test(test_frame_queue test_frame_queue.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_daemon test_daemon.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS)
 posegraph_add_test(test_posegraphd test_posegraphd.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS ${OpenCV_LIBS})
 target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_PATH="$<TARGET_FILE:posegraphd>"
+  POSEGRAPH_DEFAULT_GRAPH="${PROJECT_BINARY_DIR}/systemd/default.pgraph"
   POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
 if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   # The test runs under the emulator and execs posegraphd, a target binary: without
@@ -40,6 +41,9 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_EMULATOR="${_posegraphd_emulator}")
 endif()
 add_dependencies(test_posegraphd posegraphd)
+if(TARGET default_graph)
+  add_dependencies(test_posegraphd default_graph)
+endif()
 add_test(NAME systemd_unit COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit.sh ${PROJECT_BINARY_DIR})
 # The native .deb installed into a fresh Debian 12 root (needs root, mmdebstrap and the
 # mirror; skipped otherwise). Not part of a cross build's suite: it packages the host build.

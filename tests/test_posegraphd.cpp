@@ -11,7 +11,10 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #if POSEGRAPH_HAVE_OPENCV
@@ -36,6 +39,27 @@ using posegraph::test::eventually;
 
 namespace {
 
+#if POSEGRAPH_HAVE_OPENCV
+// Renders `count` green-screen PNG frames of the generated demo motion (every `step`-th frame)
+// into `dir` as frame_000.png, ...
+void render_demo_frames(const fs::path& dir, const CameraModel& cam, int count, int step,
+                        const GreenScreenOptions& look = {}) {
+  const Motion clip = generate_demo_motion({});
+  const BodyModel model(clip.skeleton);
+  SilhouetteRenderer r(model, cam);
+  Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1), bgr;
+  std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
+  for (int i = 0, k = 0; i < clip.frame_count() && k < count; i += step, ++k) {
+    pose_points(clip.skeleton, clip.frame(i), BuildOptions{}.scale, pts);
+    r.render(pts, mask, &parts);
+    compose_green_screen(mask, &parts, look, bgr);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%03d.png", k);
+    cv::imwrite((dir / name).string(), cv::Mat(cam.height, cam.width, CV_8UC3, bgr.data.data()));
+  }
+}
+#endif
+
 // A graph and a short replay folder, made once per test run in a temp folder.
 const fs::path& workdir() {
   static const fs::path dir = [] {
@@ -48,19 +72,7 @@ const fs::path& workdir() {
     EXPECT_TRUE(g.ok()) << g.error();
     EXPECT_TRUE(g->save((d / "g.pgraph").string()).ok());
 #if POSEGRAPH_HAVE_OPENCV
-    const Motion clip = generate_demo_motion({});
-    const BodyModel model(clip.skeleton);
-    SilhouetteRenderer r(model, CameraModel{});
-    Image8 mask(640, 480, 1), parts(640, 480, 1), bgr;
-    std::vector<Vec3> pts(2 * clip.skeleton.joints.size());
-    for (int i = 0, k = 0; i < clip.frame_count() && k < 40; i += 8, ++k) {
-      pose_points(clip.skeleton, clip.frame(i), bo.scale, pts);
-      r.render(pts, mask, &parts);
-      compose_green_screen(mask, &parts, {}, bgr);
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%03d.png", k);
-      cv::imwrite((d / "frames" / name).string(), cv::Mat(480, 640, CV_8UC3, bgr.data.data()));
-    }
+    render_demo_frames(d / "frames", CameraModel{}, 40, 8);
 #endif
     // Removed when the test program exits.
     static struct Cleanup {
@@ -318,5 +330,92 @@ TEST(Posegraphd, FileBackendWithoutOpenCvIsANoCameraFault) {
   EXPECT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
   const std::string err = p.stderr_text();
   EXPECT_NE(err.find("built without OpenCV"), std::string::npos) << err;
+}
+#endif
+
+#if POSEGRAPH_HAVE_OPENCV
+// Golden replay (as gpsd does with its recorded device logs): the session recorded in
+// tests/data/golden (frames and configuration) through the real daemon with the default graph,
+// lossless, compared frame by frame with tests/data/golden/expected.txt. The status word is
+// compared without READY, FAULT and STALE, which depend on when the camera thread reports the
+// end of the input relative to the last frames. A change that alters the output regenerates
+// the expected file with scripts/regen-golden.sh and says why in its commit.
+TEST(Posegraphd, GoldenReplay) {
+  const fs::path golden = fs::path(POSEGRAPH_SOURCE_DIR) / "tests" / "data" / "golden";
+  const bool regen = std::getenv("POSEGRAPH_REGEN_GOLDEN") != nullptr;
+  ASSERT_TRUE(fs::exists(POSEGRAPH_DEFAULT_GRAPH)) << POSEGRAPH_DEFAULT_GRAPH << " (target default_graph)";
+  if (regen) {
+    auto cam = load_camera(std::string(POSEGRAPH_SOURCE_DIR) + "/config/camera.toml");
+    ASSERT_TRUE(cam.ok()) << cam.error();
+    fs::remove_all(golden / "frames");
+    fs::create_directories(golden / "frames");
+    GreenScreenOptions look;
+    look.noise_sigma = 0;  // keeps the committed PNGs small: noise and gradients do not compress
+    look.gradient = 0;
+    render_demo_frames(golden / "frames", *cam, 24, 7, look);
+  }
+  int frames = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(golden / "frames")) ++frames;
+  ASSERT_GT(frames, 0);
+
+  std::ifstream tf(golden / "posegraphd.toml");
+  std::string cfg{std::istreambuf_iterator<char>(tf), {}};
+  const int port = free_port();
+  const std::string log_path = (workdir() / "golden_frames.txt").string();
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"@GRAPH@", POSEGRAPH_DEFAULT_GRAPH},
+                                   {"@FRAMES@", (golden / "frames").string()},
+                                   {"@PORT@", std::to_string(port)},
+                                   {"@LOG@", log_path}})
+    for (std::size_t at; (at = cfg.find(key)) != std::string::npos;) cfg.replace(at, key.size(), value);
+  Proc p = spawn({"--config", write_config("golden.toml", cfg)}, "golden");
+  std::uint16_t regs[4] = {};
+  ASSERT_TRUE(eventually(
+      [&] {
+        return read_block(port, regs, 4) && regs[reg::kError] == static_cast<std::uint16_t>(ErrorCode::EndOfInput) &&
+               ((std::uint32_t{regs[2]} << 16) | regs[3]) == static_cast<std::uint32_t>(frames);
+      },
+      60000))
+      << p.stderr_text();
+  kill(p.pid, SIGTERM);
+  ASSERT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
+
+  // sequence node status error confidence angles... -> the compared columns.
+  constexpr unsigned kTimingBits = kStatusReady | kStatusFault | kStatusStale;
+  std::vector<std::string> got;
+  std::ifstream lf(log_path);
+  for (std::string line; std::getline(lf, line);) {
+    std::istringstream in(line);
+    unsigned seq = 0, node = 0, status = 0, error = 0, confidence = 0;
+    in >> seq >> node >> status >> error >> confidence;
+    std::string out = std::to_string(seq) + " " + std::to_string(node) + " " + std::to_string(status & ~kTimingBits) +
+                      " " + std::to_string(confidence);
+    for (int a; in >> a;) out += " " + std::to_string(a);
+    got.push_back(out);
+  }
+  const fs::path expected_path = golden / "expected.txt";
+  if (regen) {
+    std::ofstream out(expected_path);
+    out << "# Golden per-frame output of posegraphd for the recorded session in this folder\n"
+           "# (tests/test_posegraphd.cpp, GoldenReplay; regenerate with scripts/regen-golden.sh).\n"
+           "# sequence node status(without READY/FAULT/STALE) confidence angle registers (0.01 deg)\n";
+    for (const std::string& l : got) out << l << "\n";
+  }
+  std::vector<std::string> want;
+  std::ifstream ef(expected_path);
+  for (std::string line; std::getline(ef, line);)
+    if (!line.empty() && line[0] != '#') want.push_back(line);
+  ASSERT_EQ(got.size(), static_cast<std::size_t>(frames)) << "frames in the log";
+  ASSERT_EQ(want.size(), got.size()) << expected_path;
+  int differ = 0;
+  for (std::size_t i = 0; i < got.size(); ++i)
+    if (got[i] != want[i] && differ++ < 5) ADD_FAILURE() << "frame " << i + 1 << "\n  want: " << want[i] << "\n  got:  " << got[i];
+  EXPECT_EQ(differ, 0) << "frames differing from " << expected_path;
+  // Something was tracked: the replay is not a run of empty frames.
+  EXPECT_TRUE(std::any_of(got.begin(), got.end(), [](const std::string& l) {
+    std::istringstream in(l);
+    unsigned seq = 0, node = 0, status = 0;
+    in >> seq >> node >> status;
+    return (status & kStatusTracking) != 0;
+  }));
 }
 #endif
