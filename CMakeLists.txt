@@ -42,10 +42,15 @@ find_package(PkgConfig REQUIRED)
 # may lack it (Debian's libopencv-dev:arm64 does not co-install with the native one): then the
 # file camera is a stub reporting "built without OpenCV", the CLI lacks render/track/demo, and
 # the tests that need OpenCV are not built.
-find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio)
+# POSEGRAPH_WITH_OPENCV=OFF builds natively as a cross build without OpenCV does (lean
+# posegraphd, e.g. to measure what the ARM build's daemon holds in memory).
+option(POSEGRAPH_WITH_OPENCV "Use OpenCV (file camera, CLI render/track/demo)" ON)
+if(POSEGRAPH_WITH_OPENCV)
+  find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio)
+endif()
 if(OpenCV_FOUND)
   set(POSEGRAPH_HAVE_OPENCV ON)
-elseif(NOT CMAKE_CROSSCOMPILING)
+elseif(NOT CMAKE_CROSSCOMPILING AND POSEGRAPH_WITH_OPENCV)
   message(FATAL_ERROR "OpenCV 4 (core imgproc imgcodecs videoio) was not found. On Debian: "
     "apt-get install libopencv-dev (or run scripts/install-deps.sh); elsewhere set OpenCV_DIR "
     "to the folder holding OpenCVConfig.cmake.")
