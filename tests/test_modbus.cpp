@@ -2,8 +2,8 @@
 // snapshot, exceptions, writes, unit ids, the allow list, max_clients, idle/garbage/slow clients
 // and many clients at once. Servers bind 127.0.0.1 port 0 (a free port), so tests can run in
 // parallel. Every client wait is bounded (kTimeoutMs); no assertion depends on speed.
-#include "daemon/modbus_server.h"
-#include "daemon/modbus_request.h"
+#include "daemon/modbus/server.h"
+#include "daemon/modbus/framing.h"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -69,6 +69,7 @@ class Harness {
 
 ModbusServerConfig make_config(int joints, bool floats) {
   ModbusServerConfig cfg;
+  cfg.bind = "127.0.0.1";  // the default is the configuration's, all interfaces
   cfg.layout.joint_count = joints;
   cfg.layout.floats = floats;
   cfg.idle_timeout_ms = 10000;
@@ -241,6 +242,7 @@ TEST(ModbusServer, StartErrorsNameTheAddressAndTheReason) {
   SnapshotStore store;
   ControlRequests control;
   ModbusServerConfig cfg;
+  cfg.bind = "127.0.0.1";
   cfg.port = 0;
   ModbusServer first(cfg, store, control);
   ASSERT_TRUE(first.start().ok());
@@ -257,6 +259,7 @@ TEST(ModbusServer, StartErrorsNameTheAddressAndTheReason) {
 
   auto start_error = [&](const std::function<void(ModbusServerConfig&)>& edit) {
     ModbusServerConfig c;
+    c.bind = "127.0.0.1";
     c.port = 0;
     edit(c);
     ModbusServer m(c, store, control);
@@ -936,33 +939,33 @@ TEST(ModbusServer, SixteenPollingClientsUnaffectedBySilentAndGarbageClients) {
 
 // The framing and request checks the server answers by, as pure functions (also fuzzed:
 // tests/fuzz/fuzz_modbus.cpp).
-TEST(ModbusRequest, FramingAndVerdictsWithoutSockets) {
+TEST(ModbusFraming, FramingAndVerdictsWithoutSockets) {
   const Bytes read = adu(7, 1, pdu4(0x04, 2, 3));
-  const char* why = "";
-  for (int n = 0; n < static_cast<int>(read.size()); ++n) EXPECT_EQ(modbus_adu_length(read.data(), n, &why), 0) << n;
-  ASSERT_EQ(modbus_adu_length(read.data(), static_cast<int>(read.size()), &why), 12);
+  for (int n = 0; n < static_cast<int>(read.size()); ++n) EXPECT_EQ(frame_adu(read.data(), n).kind, Framing::NeedMore) << n;
+  Framing f = frame_adu(read.data(), static_cast<int>(read.size()));
+  ASSERT_EQ(f.kind, Framing::Complete);
+  EXPECT_EQ(f.size, 12);
   Bytes bad = read;
   bad[2] = 1;  // protocol id
-  EXPECT_EQ(modbus_adu_length(bad.data(), static_cast<int>(bad.size()), &why), -1);
-  EXPECT_STREQ(why, "not Modbus/TCP");
+  EXPECT_EQ(frame_adu(bad.data(), static_cast<int>(bad.size())).kind, Framing::NotModbus);
   bad = read;
   bad[7] = 0x84;  // an exception code is not a request
-  EXPECT_EQ(modbus_adu_length(bad.data(), static_cast<int>(bad.size()), &why), -1);
+  EXPECT_EQ(frame_adu(bad.data(), static_cast<int>(bad.size())).kind, Framing::NotARequest);
   RequestRules rules;
   rules.pose_block_size = 10;
-  RequestVerdict v = check_modbus_request(read.data(), 12, rules);
-  EXPECT_EQ(v.kind, RequestVerdict::Read);
+  Request v = check_request(read.data(), 12, rules);
+  EXPECT_EQ(v.action, Request::Read);
   EXPECT_EQ(v.address, 2);
   EXPECT_EQ(v.quantity, 3);
-  v = check_modbus_request(adu(1, 1, pdu4(0x04, 8, 3)).data(), 12, rules);  // past the block
-  EXPECT_EQ(v.kind, RequestVerdict::Exception);
+  v = check_request(adu(1, 1, pdu4(0x04, 8, 3)).data(), 12, rules);  // past the block
+  EXPECT_EQ(v.action, Request::Exception);
   EXPECT_EQ(v.exception, 2);
-  v = check_modbus_request(adu(1, 9, pdu4(0x04, 0, 1)).data(), 12, rules);  // not our unit
+  v = check_request(adu(1, 9, pdu4(0x04, 0, 1)).data(), 12, rules);  // not our unit
   EXPECT_EQ(v.exception, 0x0B);
   const Bytes write = adu(1, 1, pdu4(0x06, reg::kControlBase, 1));
-  EXPECT_EQ(check_modbus_request(write.data(), 12, rules).exception, 1);  // writes not allowed
+  EXPECT_EQ(check_request(write.data(), 12, rules).exception, 1);  // writes not allowed
   rules.allow_writes = true;
-  v = check_modbus_request(write.data(), 12, rules);
-  EXPECT_EQ(v.kind, RequestVerdict::WriteSingle);
+  v = check_request(write.data(), 12, rules);
+  EXPECT_EQ(v.action, Request::WriteSingle);
   EXPECT_EQ(v.address, reg::kControlBase);
 }
