@@ -4,7 +4,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "daemon/registers.h"
+#include "daemon/modbus/registers.h"
 
 namespace posegraph::daemon {
 
