@@ -25,6 +25,7 @@ posegraph_add_test(test_modbus test_modbus.cpp LIBS posegraph_modbus PkgConfig::
 posegraph_add_test(test_hal_camera test_hal_camera.cpp LIBS posegraph_hal_mock ${OpenCV_LIBS})
 # Without OpenCV (a cross build) the file camera tests become a test of its stub.
 target_compile_definitions(test_hal_camera PRIVATE POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
+posegraph_add_test(test_frame_folder test_frame_folder.cpp LIBS posegraph_frame_folder)
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal_mock)
 posegraph_add_test(test_clock test_clock.cpp LIBS posegraph_hal_mock Threads::Threads)
 posegraph_add_test(test_daemon_config test_daemon_config.cpp LIBS posegraph_daemon)
@@ -53,3 +54,15 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME deb_install COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-deb-install.sh)
   set_tests_properties(deb_install PROPERTIES SKIP_RETURN_CODE 77 LABELS package TIMEOUT 1800)
 endif()
+# The posegraph CLI as a program (under the emulator in a cross build).
+posegraph_add_test(test_cli test_cli.cpp LABELS integration)
+target_compile_definitions(test_cli PRIVATE POSEGRAPH_CLI_PATH="$<TARGET_FILE:posegraph>"
+  POSEGRAPH_VERSION="${PROJECT_VERSION}")
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _cli_emulator)
+  target_compile_definitions(test_cli PRIVATE POSEGRAPH_EMULATOR="${_cli_emulator}")
+endif()
+add_dependencies(test_cli posegraph)
+# The man pages cover every option --help shows, and render without groff warnings.
+add_test(NAME man_pages COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-man.sh $<TARGET_FILE:posegraph>
+  $<TARGET_FILE:posegraphd> ${PROJECT_BINARY_DIR}/docs/man ${CMAKE_CROSSCOMPILING_EMULATOR})
