@@ -25,8 +25,17 @@ else()
   target_sources(posegraph_hal PRIVATE file/file_camera_stub.cpp)
 endif()
 
+# libcamera's version, from pkg-config, picks the API differences in libcamera_compat.h:
+# 0.0.x (Debian 12) or 0.7.x (Raspberry Pi OS); set PKG_CONFIG_PATH to build against another.
 if(TARGET PkgConfig::LIBCAMERA)
+  if(NOT LIBCAMERA_VERSION MATCHES "^([0-9]+)\\.([0-9]+)\\.([0-9]+)")
+    message(FATAL_ERROR "posegraph_hal: cannot read libcamera's pkg-config version '${LIBCAMERA_VERSION}'")
+  endif()
+  math(EXPR POSEGRAPH_LIBCAMERA_VERSION "${CMAKE_MATCH_1} * 10000 + ${CMAKE_MATCH_2} * 100 + ${CMAKE_MATCH_3}")
+  set(POSEGRAPH_LIBCAMERA_VERSION ${POSEGRAPH_LIBCAMERA_VERSION} PARENT_SCOPE)
+  message(STATUS "posegraph_hal: libcamera ${LIBCAMERA_VERSION} from ${LIBCAMERA_PREFIX}")
   target_sources(posegraph_hal PRIVATE libcamera/libcamera_camera.cpp)
+  target_compile_definitions(posegraph_hal PRIVATE POSEGRAPH_LIBCAMERA_VERSION=${POSEGRAPH_LIBCAMERA_VERSION})
   target_link_libraries(posegraph_hal PRIVATE PkgConfig::LIBCAMERA)
 else()
   message(STATUS "posegraph_hal: libcamera not found, the libcamera backend is a stub")

@@ -19,6 +19,7 @@
 
 #include "hal/detail/slot.h"
 #include "hal/detail/status_message.h"
+#include "hal/libcamera/libcamera_compat.h"
 
 namespace posegraph::hal {
 namespace {
@@ -426,7 +427,7 @@ CameraStatus LibcameraCamera::map_buffers(PixelFormat format, unsigned int strid
   mappings_.reserve(buffers.size() * 3);
   views_.reserve(buffers.size());
   for (const auto& b : buffers) {
-    const std::vector<lc::FrameBuffer::Plane>& planes = b->planes();
+    const lc_compat::Planes planes = lc_compat::planes(*b);
     if (planes.empty() || (planes.size() != 1 && planes.size() < planes_needed)) {
       message_.set("libcamera: camera %s: buffer has %zu planes, %zu needed", id, planes.size(),
                    planes_needed);
