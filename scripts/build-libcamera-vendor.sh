@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Builds the vendored libcamera 0.7.1 (Raspberry Pi fork, ../shared/vendor) into a prefix inside a
+# build tree, for the libcamera integration tests: virtual pipeline only, no IPAs, no apps.
+#   scripts/build-libcamera-vendor.sh BUILD_DIR
+# Prefix: BUILD_DIR/libcamera-vendor/prefix (pkg-config files in its lib/*/pkgconfig).
+# Cached: skipped when the prefix holds a stamp with the tarball's SHA256.
+# Tarball: $POSEGRAPH_VENDOR_DIR (default ../shared/vendor beside the checkout).
+# Installs its Debian build dependencies with apt-get when run as root and any are missing.
+set -euo pipefail
+SRC="$(cd "$(dirname "$0")/.." && pwd)"
+if [ $# -ne 1 ]; then
+  echo "usage: $0 BUILD_DIR" >&2
+  exit 2
+fi
+mkdir -p "$1"
+BUILD="$(cd "$1" && pwd)"
+VENDOR="${POSEGRAPH_VENDOR_DIR:-$SRC/../shared/vendor}"
+TARBALL="$VENDOR/libcamera-0.7.1-rpt.tar.gz"
+if [ ! -f "$TARBALL" ]; then
+  echo "build-libcamera-vendor.sh: $TARBALL not found (set POSEGRAPH_VENDOR_DIR)" >&2
+  exit 1
+fi
+WORK="$BUILD/libcamera-vendor"
+PREFIX="$WORK/prefix"
+STAMP="$PREFIX/.tarball-sha256"
+# The stamp: the tarball's SHA256 and this script's (a change of options rebuilds too).
+SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1)"
+if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$SHA" ]; then
+  echo "build-libcamera-vendor.sh: $PREFIX is up to date (sha256 ${SHA%% *})"
+  exit 0
+fi
+
+# Build dependencies: meson and the Python modules its code generators import, libyaml
+# (configuration files), libjpeg and libyuv (the virtual camera decodes JPEG frames and converts
+# them to NV12; without libyuv-dev meson would try to download it). No libevent: the cam app is off.
+DEPS=(meson ninja-build pkg-config python3-jinja2 python3-ply python3-yaml libyaml-dev libjpeg-dev libyuv-dev)
+missing=()
+for p in "${DEPS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "build-libcamera-vendor.sh: missing Debian packages: ${missing[*]} (run as root or install them)" >&2
+    exit 1
+  fi
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# Meson checks Python modules with the first python3 on PATH: make it Debian's, whose
+# python3-jinja2/ply/yaml were installed above (a pyenv shim would hide them).
+export PATH="/usr/bin:/bin:$PATH"
+
+rm -rf "$WORK"
+mkdir -p "$WORK"
+tar -xzf "$TARBALL" -C "$WORK"
+mv "$WORK/libcamera-0.7.1" "$WORK/src"
+# A git archive has no version file: without one libcamera would take its version from
+# `git describe` of whatever repository encloses the build tree (posegraph's).
+echo "0.7.1+rpt20260429" >"$WORK/src/.tarball-version"
+start=$(date +%s)
+# werror off: GCC 12 at -O3 gives a false -Wrestrict in src/apps/common/options.cpp.
+meson setup "$WORK/build" "$WORK/src" --prefix "$PREFIX" --buildtype=release --wrap-mode=nodownload \
+  -Dpipelines=virtual -Dipas= -Dudev=disabled -Dv4l2=disabled -Dgstreamer=disabled \
+  -Dcam=disabled -Dqcam=disabled -Dlc-compliance=disabled -Dtest=false -Ddocumentation=disabled \
+  -Dpycamera=disabled -Dtracing=disabled -Drpi-awb-nn=disabled -Dsoftisp-gpu=disabled \
+  -Dandroid=disabled -Dlibdw=disabled -Dlibunwind=disabled -Dwerror=false >"$WORK/meson-setup.log" 2>&1 \
+  || { cat "$WORK/meson-setup.log" >&2; exit 1; }
+ninja -C "$WORK/build" -j"${POSEGRAPH_JOBS:-2}" install >"$WORK/ninja.log" 2>&1 \
+  || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
+echo "$SHA" >"$STAMP"
+echo "build-libcamera-vendor.sh: built libcamera $(PKG_CONFIG_PATH="$(dirname "$(find "$PREFIX" -name libcamera.pc | head -1)")" pkg-config --modversion libcamera) into $PREFIX in $(( $(date +%s) - start )) s"
