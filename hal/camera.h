@@ -36,6 +36,15 @@ struct Frame {
   int slot = -1;                   // backend's buffer handle, for release()
 };
 
+// What start() negotiated with the device, for the start-up log and --check-config.
+struct StreamInfo {
+  PixelFormat format = PixelFormat::YUV420;
+  int width = 0, height = 0;
+  int stride = 0;    // bytes per row of the first plane
+  double fps = 0.0;  // the frame rate the device was asked for (0: it has no such control)
+  std::string text;  // one line, e.g. "NV12 640x480 stride 640, 30 fps (asked YUV420; ...)"; "" = none
+};
+
 class Camera {
  public:
   virtual ~Camera() = default;
@@ -47,6 +56,8 @@ class Camera {
   // A readable description of the last error (device, reason), for logs and STATUS=.
   virtual std::string message() const = 0;
   virtual const char* backend_name() const = 0;
+  // Valid after start() returned Ok; backends that negotiate nothing return an empty text.
+  virtual StreamInfo stream_info() const { return {}; }
 };
 
 }  // namespace posegraph::hal

@@ -13,6 +13,7 @@
 #include <ctime>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -28,6 +29,9 @@ namespace lc = libcamera;
 // libcamera aborts the process when a second CameraManager is built, so every instance shares
 // one, alive while any of them is started. Creation and the last release happen under one lock:
 // a new manager is never built while the previous one is still being destroyed.
+// It also records which camera ids an instance owns: Camera::acquire() is not synchronised
+// within a process (two threads can both acquire one camera, and libcamera then aborts when
+// both start it), so one instance claims an id here first and a second gets "camera busy".
 class ManagerRegistry {
  public:
   static std::shared_ptr<lc::CameraManager> acquire(int& err) {
@@ -44,6 +48,15 @@ class ManagerRegistry {
     std::lock_guard lock(mu());
     m.reset();
   }
+  // False when another instance owns the camera.
+  static bool claim(const std::string& id) {
+    std::lock_guard lock(mu());
+    return owned().insert(id).second;
+  }
+  static void unclaim(const std::string& id) {
+    std::lock_guard lock(mu());
+    owned().erase(id);
+  }
 
  private:
   // Never destroyed: an instance may be stopped during static destruction.
@@ -54,6 +67,10 @@ class ManagerRegistry {
   static std::weak_ptr<lc::CameraManager>& weak() {
     static auto* w = new std::weak_ptr<lc::CameraManager>;
     return *w;
+  }
+  static std::set<std::string>& owned() {
+    static auto* o = new std::set<std::string>;
+    return *o;
   }
 };
 
@@ -203,10 +220,16 @@ class LibcameraCamera final : public Camera {
 
   std::string message() const override { return message_.get(); }
   const char* backend_name() const override { return "libcamera"; }
+  StreamInfo stream_info() const override {
+    std::lock_guard lock(info_mu_);
+    return info_;
+  }
 
  private:
   CameraStatus start_locked(const CameraConfig& cfg);
   CameraStatus map_buffers(PixelFormat format, unsigned int stride);
+  void set_info(const CameraConfig& cfg, const lc::StreamConfiguration& sc,
+                const std::vector<lc::PixelFormat>& offered, PixelFormat format, double fps);
   void stop_locked();
   void requeue(std::size_t index);  // ctl_mu_ held
 
@@ -231,6 +254,7 @@ class LibcameraCamera final : public Camera {
   std::mutex ctl_mu_;
   std::shared_ptr<lc::CameraManager> cm_;
   std::shared_ptr<lc::Camera> camera_;
+  bool claimed_ = false;  // in ManagerRegistry's owned ids
   bool acquired_ = false;
   bool started_ = false;
   bool completed_connected_ = false;
@@ -257,6 +281,8 @@ class LibcameraCamera final : public Camera {
   std::uint32_t generation_ = 0;
 
   detail::StatusMessage message_;
+  mutable std::mutex info_mu_;
+  StreamInfo info_;  // set by a successful start(), cleared by stop()
 };
 
 CameraStatus LibcameraCamera::start_locked(const CameraConfig& cfg) {
@@ -268,6 +294,10 @@ CameraStatus LibcameraCamera::start_locked(const CameraConfig& cfg) {
   }
   int err = 0;
   cm_ = ManagerRegistry::acquire(err);
+  if (!cm_ && err == -ENODEV) {  // libcamera without udev finds no media devices in sysfs
+    message_.set("no camera found (libcamera: no media devices: %s)", std::strerror(-err));
+    return CameraStatus::NoCamera;
+  }
   if (!cm_) {
     message_.set("libcamera: camera manager failed to start: %s", std::strerror(-err));
     return CameraStatus::Error;
@@ -284,16 +314,25 @@ CameraStatus LibcameraCamera::start_locked(const CameraConfig& cfg) {
   if (!camera_) {
     std::string ids;
     for (const auto& c : cameras) ids += (ids.empty() ? "" : ", ") + c->id();
-    message_.set("camera '%s' not found (available: %s)", cfg.id.c_str(), ids.c_str());
+    message_.set("no camera '%s' (libcamera has: %s)", cfg.id.c_str(), ids.c_str());
     return CameraStatus::NoCamera;
   }
   const char* id = camera_->id().c_str();
+  if (!ManagerRegistry::claim(camera_->id())) {
+    message_.set("camera busy: libcamera camera %s is already streaming to another posegraph camera in this process",
+                 id);
+    camera_.reset();
+    return CameraStatus::Error;
+  }
+  claimed_ = true;
   {
     std::lock_guard lock(mu_);
     active_ = camera_.get();
   }
   if ((err = camera_->acquire()) < 0) {
-    message_.set("libcamera: camera %s: cannot acquire: %s", id, std::strerror(-err));
+    message_.set(err == -EBUSY ? "camera busy: libcamera camera %s is in use by another process (%s)"
+                               : "libcamera: camera %s: cannot acquire: %s",
+                 id, std::strerror(-err));
     return CameraStatus::Error;
   }
   acquired_ = true;
@@ -378,16 +417,23 @@ CameraStatus LibcameraCamera::start_locked(const CameraConfig& cfg) {
   completed_connected_ = true;
 
   lc::ControlList controls(camera_->controls());
-  if (cfg.fps > 0 && camera_->controls().count(lc::controls::FrameDurationLimits.id()) > 0) {
-    const auto us = static_cast<std::int64_t>(std::llround(1e6 / cfg.fps));
+  double fps = 0.0;
+  const auto duration = camera_->controls().find(lc::controls::FrameDurationLimits.id());
+  if (cfg.fps > 0 && duration != camera_->controls().end()) {
+    auto us = static_cast<std::int64_t>(std::llround(1e6 / cfg.fps));
+    const std::int64_t lo = duration->second.min().get<std::int64_t>();
+    const std::int64_t hi = duration->second.max().get<std::int64_t>();
+    if (lo > 0 && hi >= lo) us = std::clamp(us, lo, hi);
     const std::array<std::int64_t, 2> limits{us, us};
     controls.set(lc::controls::FrameDurationLimits, lc::Span<const std::int64_t, 2>(limits));
+    fps = 1e6 / static_cast<double>(us);
   }
   if ((err = camera_->start(&controls)) < 0) {
     message_.set("libcamera: camera %s: start: %s", id, std::strerror(-err));
     return CameraStatus::Error;
   }
   started_ = true;
+  set_info(cfg, sc, offered, *format, fps);
   running_.store(true);
   for (auto& req : requests_) {
     {
@@ -506,8 +552,34 @@ void LibcameraCamera::requeue(std::size_t index) {
   }
 }
 
+void LibcameraCamera::set_info(const CameraConfig& cfg, const lc::StreamConfiguration& sc,
+                               const std::vector<lc::PixelFormat>& offered, PixelFormat format,
+                               double fps) {
+  std::string asked = "?", offers;
+  for (const FormatChoice& c : readable_formats())
+    if (c.ours == cfg.format) asked = c.lc.toString();
+  for (const auto& f : offered) offers += (offers.empty() ? "" : ", ") + f.toString();
+  char rate[48] = "frame rate not settable";
+  if (fps > 0) std::snprintf(rate, sizeof rate, "%.3g fps", fps);
+  char text[256];
+  std::snprintf(text, sizeof text, "camera %s: %s %s stride %u, %s (asked %s; offers %s)",
+                camera_->id().c_str(), sc.pixelFormat.toString().c_str(), sc.size.toString().c_str(),
+                sc.stride, rate, asked.c_str(), offers.empty() ? "any" : offers.c_str());
+  std::lock_guard lock(info_mu_);
+  info_.format = format;
+  info_.width = static_cast<int>(sc.size.width);
+  info_.height = static_cast<int>(sc.size.height);
+  info_.stride = static_cast<int>(sc.stride);
+  info_.fps = fps;
+  info_.text = text;
+}
+
 void LibcameraCamera::stop_locked() {
   running_.store(false);
+  {
+    std::lock_guard lock(info_mu_);
+    info_ = StreamInfo{};
+  }
   {
     std::lock_guard lock(mu_);
     stopping_ = true;
@@ -539,6 +611,8 @@ void LibcameraCamera::stop_locked() {
   config_.reset();
   if (acquired_) camera_->release();
   acquired_ = false;
+  if (claimed_) ManagerRegistry::unclaim(camera_->id());
+  claimed_ = false;
   camera_.reset();
   if (cm_) ManagerRegistry::release(cm_);
 }
