@@ -58,6 +58,10 @@ class Camera {
   virtual const char* backend_name() const = 0;
   // Valid after start() returned Ok; backends that negotiate nothing return an empty text.
   virtual StreamInfo stream_info() const { return {}; }
+  // A camera whose frames wait for their consumer (a recording replayed as fast as it is
+  // processed): the daemon then hands every frame over, making the camera wait, instead of
+  // dropping the oldest. Live cameras cannot wait: false.
+  virtual bool lossless() const { return false; }
 };
 
 }  // namespace posegraph::hal

@@ -21,6 +21,7 @@
 #include "hal/detail/slot.h"
 #include "hal/detail/status_message.h"
 #include "hal/libcamera/libcamera_compat.h"
+#include "hal/log/log.h"
 
 namespace posegraph::hal {
 namespace {
@@ -565,6 +566,8 @@ void LibcameraCamera::set_info(const CameraConfig& cfg, const lc::StreamConfigur
   std::snprintf(text, sizeof text, "camera %s: %s %s stride %u, %s (asked %s; offers %s)",
                 camera_->id().c_str(), sc.pixelFormat.toString().c_str(), sc.size.toString().c_str(),
                 sc.stride, rate, asked.c_str(), offers.empty() ? "any" : offers.c_str());
+  // What the camera settled on, once per start (the daemon logs the backend it streams from).
+  log(LogLevel::Info, "camera", "libcamera: negotiated %s", text);
   std::lock_guard lock(info_mu_);
   info_.format = format;
   info_.width = static_cast<int>(sc.size.width);
