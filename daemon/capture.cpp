@@ -51,10 +51,15 @@ void Daemon::pause_briefly() {
   if (!stop_) parts_.clock.wait_until(lock, stop_cv_, parts_.clock.now_ns() + 2 * kMs);
 }
 
-void Daemon::capture_loop() {
+hal::CameraConfig camera_config(const DaemonConfig& c) {
   hal::CameraConfig cc;
-  cc.id = cfg_.camera_id;
-  cc.width = cfg_.width, cc.height = cfg_.height, cc.fps = cfg_.fps;
+  cc.id = c.camera_id;
+  cc.width = c.width, cc.height = c.height, cc.fps = c.fps;
+  return cc;
+}
+
+void Daemon::capture_loop() {
+  const hal::CameraConfig cc = camera_config(cfg_);
   int backoff = cfg_.retry_initial_ms;
   while (!stop_) {
     const hal::CameraStatus st = parts_.camera.start(cc);
@@ -95,6 +100,7 @@ bool Daemon::stream_frames(int& backoff) {
     if (r == hal::CameraStatus::Timeout && now - asked < 1 * kMs) pause_briefly();
     switch (r) {
       case hal::CameraStatus::Ok:
+        ++captured_;
         queue_.push(f, lossless, stop_);
         parts_.camera.release(f);
         last_good = now;

@@ -32,6 +32,9 @@ namespace posegraph::daemon {
 
 class ModbusServer;
 
+// The camera request a configuration makes (the daemon's, and --check-config's).
+hal::CameraConfig camera_config(const DaemonConfig& c);
+
 struct DaemonParts {
   const Graph& graph;
   hal::Camera& camera;  // started with cfg.camera_id; lossless() decides how frames queue
@@ -96,6 +99,7 @@ class Daemon {
   std::atomic<ErrorCode> camera_error_{ErrorCode::None};
   std::atomic<bool> gpio_fault_{false};
   std::atomic<std::uint64_t> processed_{0};
+  std::atomic<std::uint64_t> captured_{0};  // frames the camera delivered (for the achieved rate)
   mutable std::mutex latency_mu_;
   std::vector<std::uint32_t> latency_;  // ring, written by the vision thread
   std::uint64_t latency_n_ = 0;

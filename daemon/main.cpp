@@ -106,6 +106,15 @@ int main(int argc, char** argv) {
                 l.cfg.graph_path.c_str(), l.graph.node_count(), l.cfg.camera_backend.c_str(), l.cfg.width,
                 l.cfg.height, l.cfg.modbus_bind.c_str(), l.cfg.modbus_port, l.cfg.unit_id,
                 l.cfg.modbus_enabled ? "" : " (disabled)");
+    // The camera opened and closed again: what it negotiates (format, size, stride, frame
+    // rate), or why it is not available now (not a configuration error).
+    const hal::SystemClock clock;
+    const auto camera = make_camera(l.cfg, clock);
+    if (camera->start(camera_config(l.cfg)) != hal::CameraStatus::Ok)
+      std::printf("camera: not available now: %s\n", camera->message().c_str());
+    else if (const hal::StreamInfo info = camera->stream_info(); !info.text.empty())
+      std::printf("camera: %s\n", info.text.c_str());
+    camera->stop();
     return 0;
   }
   LogLevel level = LogLevel::Info;

@@ -34,6 +34,7 @@ struct Daemon::Vision {
   TrackStatus last_status = TrackStatus::NoPerson;
   bool have_pose = false, announced_ready = false, input_level = false, any_processed = false;
   std::uint64_t last_processed = 0, last_watchdog = 0, last_status_note = 0;
+  std::uint64_t captured_at_note = 0, processed_at_note = 0;  // counts at the last STATUS note
   std::uint32_t sequence = 0;
 };
 
@@ -145,13 +146,20 @@ void Daemon::feed_watchdog(Vision& v, std::uint64_t now) {
 // STATUS= for `systemctl status`, every few seconds.
 void Daemon::notify_status(Vision& v, std::uint64_t now, const StatusWord& w) {
   if (now - v.last_status_note < kStatusNotePeriodNs) return;
+  // The frame rates achieved since the last note: delivered by the camera, and tracked.
+  const std::uint64_t captured = captured_.load(), processed = processed_.load();
+  const double secs = v.last_status_note ? static_cast<double>(now - v.last_status_note) * 1e-9 : 0.0;
+  const double camera_fps = secs > 0 ? static_cast<double>(captured - v.captured_at_note) / secs : 0.0;
+  const double tracked_fps = secs > 0 ? static_cast<double>(processed - v.processed_at_note) / secs : 0.0;
+  v.captured_at_note = captured, v.processed_at_note = processed;
   char note[256];
   if (w.error != ErrorCode::None)
     std::snprintf(note, sizeof note, "STATUS=fault: %s", error_code_name(w.error));
   else
-    std::snprintf(note, sizeof note, "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped",
+    std::snprintf(note, sizeof note,
+                  "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped, camera %.1f fps, tracked %.1f fps",
                   (w.bits & kStatusTracking) ? "tracking" : (w.bits & kStatusNoPerson) ? "no person" : "searching",
-                  v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped);
+                  v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped, camera_fps, tracked_fps);
   parts_.notifier.notify(note);
   v.last_status_note = now;
 }

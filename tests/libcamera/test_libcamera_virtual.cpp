@@ -12,6 +12,7 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -35,7 +36,7 @@
 #include "algo/offline/render.h"
 #include "algo/track/frame_pipeline.h"
 #include "daemon/config.h"
-#include "daemon/registers.h"
+#include "daemon/modbus/registers.h"
 #include "hal/libcamera/libcamera_camera.h"
 #include "test_support.h"
 
@@ -54,8 +55,8 @@ bool vendored() { return POSEGRAPH_LIBCAMERA_VENDORED && POSEGRAPH_LIBCAMERA_VER
 
 #define REQUIRE_VIRTUAL_CAMERA()                                                                \
   if (!vendored())                                                                              \
-  GTEST_SKIP() << "needs the vendored libcamera 0.7.1 with its virtual camera (this build uses " \
-                  "libcamera at " POSEGRAPH_LIBCAMERA_VIRTUAL_YAML "; run scripts/ci-libcamera.sh)"
+  GTEST_SKIP() << "needs a build against the vendored libcamera 0.7.1 in the build tree, with its " \
+                  "virtual camera (scripts/ci-libcamera.sh); this build's libcamera is elsewhere"
 
 const fs::path kWork = POSEGRAPH_LIBCAMERA_WORK;
 
@@ -214,7 +215,7 @@ TEST(VirtualCamera, ColourBarsArriveAsNv12WhicheverFormatIsPreferred) {
     auto cam = make_libcamera_camera();
     ASSERT_EQ(cam->start(config("Bars0", pref)), CameraStatus::Ok) << cam->message();
     const StreamInfo info = cam->stream_info();
-    std::printf("  preferred %d: %s\n", static_cast<int>(pref), info.text.c_str());
+    std::printf("  %s\n", info.text.c_str());
     // The virtual camera offers NV12 only: that is what every preference gets.
     EXPECT_EQ(info.format, PixelFormat::NV12) << info.text;
     EXPECT_EQ(info.width, 640);
@@ -455,8 +456,8 @@ bool read_block(int port, std::uint16_t* regs, int n) {
   return ok;
 }
 
-// posegraphd with args, stdout and stderr to `log`; returns the pid.
-pid_t spawn_daemon(const std::vector<std::string>& args, const fs::path& log) {
+// posegraphd with args, stdout and stderr to `log`, NOTIFY_SOCKET = `notify` if given.
+pid_t spawn_daemon(const std::vector<std::string>& args, const fs::path& log, const fs::path& notify = {}) {
   std::vector<std::string> words{POSEGRAPHD_PATH};
   words.insert(words.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -467,6 +468,7 @@ pid_t spawn_daemon(const std::vector<std::string>& args, const fs::path& log) {
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
+    if (!notify.empty()) setenv("NOTIFY_SOCKET", notify.c_str(), 1);
     execv(argv[0], argv.data());
     _exit(127);
   }
@@ -484,6 +486,29 @@ int wait_exit(pid_t pid, int ms) {
   waitpid(pid, nullptr, 0);
   return -1;
 }
+
+// A bound unix datagram socket standing in for systemd's notify socket.
+struct NotifySocket {
+  int fd = -1;
+  explicit NotifySocket(const fs::path& path) {
+    fs::remove(path);
+    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0) << path;
+  }
+  ~NotifySocket() { ::close(fd); }
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  // Every message received so far.
+  std::vector<std::string> drain() const {
+    std::vector<std::string> out;
+    char buf[512];
+    for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) out.emplace_back(buf, static_cast<std::size_t>(n));
+    return out;
+  }
+};
 
 std::string slurp(const fs::path& p) {
   std::ifstream f(p);
@@ -510,15 +535,23 @@ TEST(PosegraphdLibcamera, TracksTheVirtualDemoCamera) {
                      << "\"\n[camera]\nbackend = \"libcamera\"\nid = \"Demo0\"\nwidth = 640\nheight = 480\n"
                         "[modbus]\nbind = \"127.0.0.1\"\nport = "
                      << port << "\n";
+  // --check-config opens the camera and shows what it negotiates.
+  const fs::path check_log = dir / "check.log";
+  const pid_t check = spawn_daemon({"--check-config", cfg.string()}, check_log);
+  EXPECT_EQ(wait_exit(check, 20000), 0) << slurp(check_log);
+  EXPECT_NE(slurp(check_log).find("camera: camera Demo0: NV12 640x480 stride 640, 30 fps"), std::string::npos)
+      << slurp(check_log);
+
   const fs::path log = dir / "posegraphd.log";
-  const pid_t pid = spawn_daemon({"--config", cfg.string()}, log);
+  const NotifySocket notify(dir / "notify.sock");
+  const pid_t pid = spawn_daemon({"--config", cfg.string()}, log, dir / "notify.sock");
   std::uint16_t regs[16] = {};
   ASSERT_TRUE(eventually([&] {
     return read_block(port, regs, 16) && (regs[daemon::reg::kStatus] & daemon::kStatusTracking);
   })) << slurp(log);
   int samples = 0, known = 0;
   std::set<std::uint32_t> served;
-  const auto end = std::chrono::steady_clock::now() + 3s;
+  const auto end = std::chrono::steady_clock::now() + 6s;  // past the second STATUS note (every 5 s)
   while (std::chrono::steady_clock::now() < end) {
     if (read_block(port, regs, 16) && (regs[daemon::reg::kStatus] & daemon::kStatusTracking)) {
       const std::uint32_t node = (std::uint32_t{regs[daemon::reg::kNode]} << 16) | regs[daemon::reg::kNode + 1];
@@ -535,8 +568,26 @@ TEST(PosegraphdLibcamera, TracksTheVirtualDemoCamera) {
   EXPECT_GT(samples, 20);
   EXPECT_GT(served.size(), 3u);
   EXPECT_GE(known, samples * 9 / 10);
+  // STATUS= reports the frame rates achieved (the virtual camera delivers as fast as buffers
+  // come back, so the camera's rate is well above what is tracked).
+  double camera_fps = 0, tracked_fps = 0;
+  for (const std::string& m : notify.drain()) {
+    const auto at = m.find(", camera ");
+    if (m.find("STATUS=tracking") == std::string::npos || at == std::string::npos) continue;
+    std::sscanf(m.c_str() + at, ", camera %lf fps, tracked %lf fps", &camera_fps, &tracked_fps);
+    std::printf("  %s\n", m.c_str());
+  }
+  EXPECT_GT(camera_fps, 0.0);
+  EXPECT_GT(tracked_fps, 0.0);
+  EXPECT_GE(camera_fps, tracked_fps);
   kill(pid, SIGTERM);
   EXPECT_EQ(wait_exit(pid, 5000), 0) << slurp(log);
+  // The negotiated stream, logged once at start.
+  const std::string text = slurp(log);
+  const std::string line = "negotiated camera Demo0: NV12 640x480 stride 640, 30 fps (asked YUV420; offers NV12)";
+  const auto first = text.find(line);
+  EXPECT_NE(first, std::string::npos) << text;
+  EXPECT_EQ(text.find(line, first + 1), std::string::npos) << text;
 }
 
 // Runs the tests with the shim preloaded (re-executing this program once if it is not).
