@@ -66,3 +66,4 @@ add_dependencies(test_cli posegraph)
 # The man pages cover every option --help shows, and render without groff warnings.
 add_test(NAME man_pages COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-man.sh $<TARGET_FILE:posegraph>
   $<TARGET_FILE:posegraphd> ${PROJECT_BINARY_DIR}/docs/man ${CMAKE_CROSSCOMPILING_EMULATOR})
+add_subdirectory(libcamera)  # the libcamera backend against the virtual camera (vendored build)
