@@ -552,7 +552,11 @@ TEST(PosegraphdLibcamera, TracksTheVirtualDemoCamera) {
   int samples = 0, known = 0;
   std::set<std::uint32_t> served;
   const auto end = std::chrono::steady_clock::now() + 6s;  // past the second STATUS note (every 5 s)
+  // Drained while sampling: a datagram socket queues only a few messages (net.unix.max_dgram_qlen),
+  // and WATCHDOG=1 arrives every second.
+  std::vector<std::string> notes;
   while (std::chrono::steady_clock::now() < end) {
+    for (std::string& m : notify.drain()) notes.push_back(std::move(m));
     if (read_block(port, regs, 16) && (regs[daemon::reg::kStatus] & daemon::kStatusTracking)) {
       const std::uint32_t node = (std::uint32_t{regs[daemon::reg::kNode]} << 16) | regs[daemon::reg::kNode + 1];
       ++samples;
@@ -571,7 +575,8 @@ TEST(PosegraphdLibcamera, TracksTheVirtualDemoCamera) {
   // STATUS= reports the frame rates achieved (the virtual camera delivers as fast as buffers
   // come back, so the camera's rate is well above what is tracked).
   double camera_fps = 0, tracked_fps = 0;
-  for (const std::string& m : notify.drain()) {
+  for (std::string& m : notify.drain()) notes.push_back(std::move(m));
+  for (const std::string& m : notes) {
     const auto at = m.find(", camera ");
     if (m.find("STATUS=tracking") == std::string::npos || at == std::string::npos) continue;
     std::sscanf(m.c_str() + at, ", camera %lf fps, tracked %lf fps", &camera_fps, &tracked_fps);
