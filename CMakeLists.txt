@@ -12,6 +12,7 @@ endif()
 option(POSEGRAPH_WERROR "Treat warnings as errors" OFF)
 option(POSEGRAPH_BUILD_TESTS "Build the unit and integration tests" ON)
 option(POSEGRAPH_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(POSEGRAPH_FUZZ "Build the libFuzzer targets (tests/fuzz; clang, ASan+UBSan, own build folder)" OFF)
 
 include(GNUInstallDirs)
 include(cmake/PosegraphHelpers.cmake)
@@ -25,16 +26,31 @@ target_compile_options(posegraph_flags INTERFACE
   -ffp-contract=off
   $<$<BOOL:${POSEGRAPH_WERROR}>:-Werror>)
 
+# The fuzz build instruments everything it links (scripts/fuzz.sh configures it).
+if(POSEGRAPH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "POSEGRAPH_FUZZ needs clang (libFuzzer): configure with CXX=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 # OpenCV is used only by the CLI, the file camera backend (hal/file) and some tests; algo and
 # the rest of the daemon do without it. Natively it is required. A cross build (toolchains/)
 # may lack it (Debian's libopencv-dev:arm64 does not co-install with the native one): then the
 # file camera is a stub reporting "built without OpenCV", the CLI lacks render/track/demo, and
 # the tests that need OpenCV are not built.
-find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio)
+# POSEGRAPH_WITH_OPENCV=OFF builds natively as a cross build without OpenCV does (lean
+# posegraphd, e.g. to measure what the ARM build's daemon holds in memory).
+option(POSEGRAPH_WITH_OPENCV "Use OpenCV (file camera, CLI render/track/demo)" ON)
+if(POSEGRAPH_WITH_OPENCV)
+  find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio)
+endif()
 if(OpenCV_FOUND)
   set(POSEGRAPH_HAVE_OPENCV ON)
-elseif(NOT CMAKE_CROSSCOMPILING)
+elseif(NOT CMAKE_CROSSCOMPILING AND POSEGRAPH_WITH_OPENCV)
   message(FATAL_ERROR "OpenCV 4 (core imgproc imgcodecs videoio) was not found. On Debian: "
     "apt-get install libopencv-dev (or run scripts/install-deps.sh); elsewhere set OpenCV_DIR "
     "to the folder holding OpenCVConfig.cmake.")
@@ -73,6 +89,9 @@ if(POSEGRAPH_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(POSEGRAPH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(POSEGRAPH_BUILD_BENCH)
   find_package(benchmark REQUIRED)

@@ -1,11 +1,12 @@
 #include "config.h"
 
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
+
+#include "algo/core/read_file.h"
+#include "algo/core/toml_input.h"
 
 namespace posegraph::daemon {
 namespace {
@@ -115,13 +116,9 @@ class Table {
 }  // namespace
 
 Result<DaemonConfig> parse_config(std::string_view text, const std::string& name) {
-  toml::table root;
-  try {
-    root = toml::parse(text, name);
-  } catch (const toml::parse_error& e) {
-    return Error{name + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
-                 ": " + std::string(e.description())};
-  }
+  auto parsed = parse_toml(text, name, kMaxConfigBytes);
+  if (!parsed) return Error{parsed.error()};
+  const toml::table& root = *parsed;
   DaemonConfig c;
   c.source = name;
   std::string err;
@@ -160,6 +157,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   mb.strings("allow", c.allow);
   mb.integer("max_clients", c.max_clients, modbus_limits::kMaxClients);
   mb.integer("idle_timeout_ms", c.idle_timeout_ms, modbus_limits::kIdleTimeoutMs);
+  mb.integer("evict_idle_ms", c.evict_idle_ms, modbus_limits::kEvictIdleMs);
   mb.boolean("allow_writes", c.allow_writes);
   mb.strings("joints", c.joints);
   mb.boolean("floats", c.floats);
@@ -212,6 +210,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
 
   Table lg(top.sub("log"), "log.", name, err);
   lg.str("level", c.log_level, {"debug", "info", "warn", "error"});
+  lg.str("frames", c.frames_log);
   lg.finish();
   top.finish();
   if (!err.empty()) return Error{err};
@@ -235,6 +234,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
       return Error{line_of("segment") + "segment.ignore: rectangle [" + std::to_string(r.x) + ", " + std::to_string(r.y) +
                    ", " + std::to_string(r.width) + ", " + std::to_string(r.height) + "] is outside the " +
                    std::to_string(c.width) + "x" + std::to_string(c.height) + " frame"};
+  resolve(c.frames_log);
   if (c.camera_backend == "file" && c.file_path.empty())
     return Error{line_of("camera") + "camera.file: missing key (required with backend = \"file\")"};
   if (c.retry_max_ms < c.retry_initial_ms)
@@ -252,11 +252,9 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
 }
 
 Result<DaemonConfig> load_config(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Error{path + ": cannot open configuration file"};
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_config(ss.str(), path);
+  auto text = read_regular_file(path, kMaxConfigBytes, "configuration file");
+  if (!text) return Error{text.error()};
+  return parse_config(*text, path);
 }
 
 }  // namespace posegraph::daemon

@@ -46,6 +46,7 @@ struct DaemonConfig {
   std::vector<std::string> allow;
   int max_clients = modbus_limits::kMaxClients.def;
   int idle_timeout_ms = modbus_limits::kIdleTimeoutMs.def;
+  int evict_idle_ms = modbus_limits::kEvictIdleMs.def;  // when full, a new client evicts one idle this long
   bool allow_writes = false;
   std::vector<std::string> joints;  // empty = the major joints
   bool floats = false;
@@ -73,6 +74,7 @@ struct DaemonConfig {
 
   // [log]
   std::string log_level = "info";
+  std::string frames_log;  // one line per processed frame (daemon/frame_log.h); "" = off
 };
 
 Result<DaemonConfig> load_config(const std::string& path);

@@ -19,6 +19,7 @@
 #include "algo/core/result.h"
 #include "algo/graph/graph.h"
 #include "daemon/config.h"
+#include "daemon/frame_log.h"
 #include "daemon/frame_queue.h"
 #include "daemon/joint_map.h"
 #include "daemon/notify.h"
@@ -31,6 +32,9 @@
 namespace posegraph::daemon {
 
 class ModbusServer;
+
+// The camera request a configuration makes (the daemon's, and --check-config's).
+hal::CameraConfig camera_config(const DaemonConfig& c);
 
 struct DaemonParts {
   const Graph& graph;
@@ -89,6 +93,7 @@ class Daemon {
   SnapshotStore store_;
   ControlRequests control_;
   std::unique_ptr<ModbusServer> modbus_;
+  FrameLog frame_log_;
   std::atomic<bool> stop_{false};
   std::mutex stop_mu_;  // with stop_cv_: wakes sleep_interruptible() at stop()
   std::condition_variable stop_cv_;
@@ -96,6 +101,7 @@ class Daemon {
   std::atomic<ErrorCode> camera_error_{ErrorCode::None};
   std::atomic<bool> gpio_fault_{false};
   std::atomic<std::uint64_t> processed_{0};
+  std::atomic<std::uint64_t> captured_{0};  // frames the camera delivered (for the achieved rate)
   mutable std::mutex latency_mu_;
   std::vector<std::uint32_t> latency_;  // ring, written by the vision thread
   std::uint64_t latency_n_ = 0;

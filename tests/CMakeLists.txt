@@ -30,11 +30,13 @@ posegraph_add_test(test_frame_folder test_frame_folder.cpp LIBS posegraph_frame_
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal_mock)
 posegraph_add_test(test_clock test_clock.cpp LIBS posegraph_hal_mock Threads::Threads)
 posegraph_add_test(test_daemon_config test_daemon_config.cpp LIBS posegraph_daemon)
+posegraph_add_test(test_bounded_input test_bounded_input.cpp LIBS posegraph_daemon posegraph_toml)
 posegraph_add_test(test_log test_log.cpp LIBS posegraph_modbus PkgConfig::MODBUS Threads::Threads)
 posegraph_add_test(test_frame_queue test_frame_queue.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_daemon test_daemon.cpp LABELS integration LIBS posegraph_daemon_mock PkgConfig::MODBUS)
 posegraph_add_test(test_posegraphd test_posegraphd.cpp LABELS integration LIBS posegraph_daemon PkgConfig::MODBUS ${OpenCV_LIBS})
 target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_PATH="$<TARGET_FILE:posegraphd>"
+  POSEGRAPH_DEFAULT_GRAPH="${PROJECT_BINARY_DIR}/systemd/default.pgraph"
   POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
 if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   # The test runs under the emulator and execs posegraphd, a target binary: without
@@ -43,6 +45,9 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   target_compile_definitions(test_posegraphd PRIVATE POSEGRAPHD_EMULATOR="${_posegraphd_emulator}")
 endif()
 add_dependencies(test_posegraphd posegraphd)
+if(TARGET default_graph)
+  add_dependencies(test_posegraphd default_graph)
+endif()
 add_test(NAME systemd_unit COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit.sh ${PROJECT_BINARY_DIR})
 # The native .deb installed into a fresh Debian 12 root (needs root, mmdebstrap and the
 # mirror; skipped otherwise). Not part of a cross build's suite: it packages the host build.
@@ -62,3 +67,4 @@ add_dependencies(test_cli posegraph)
 # The man pages cover every option --help shows, and render without groff warnings.
 add_test(NAME man_pages COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-man.sh $<TARGET_FILE:posegraph>
   $<TARGET_FILE:posegraphd> ${PROJECT_BINARY_DIR}/docs/man ${CMAKE_CROSSCOMPILING_EMULATOR})
+add_subdirectory(libcamera)  # the libcamera backend against the virtual camera (vendored build)

@@ -86,6 +86,15 @@ TEST(DaemonConfig, MissingFile) {
   EXPECT_NE(r.error().find("/nonexistent/posegraphd.toml"), std::string::npos);
 }
 
+TEST(DaemonConfig, EvictionGraceTime) {
+  auto r = parse_config(std::string(kMin) + "[modbus]\nevict_idle_ms = 250\n", "box.toml");
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->evict_idle_ms, 250);
+  EXPECT_EQ(parse_config(kMin, "box.toml")->evict_idle_ms, 5000);
+  const std::string e = err_of(std::string(kMin) + "[modbus]\nevict_idle_ms = -1\n");
+  EXPECT_NE(e.find("box.toml:4: modbus.evict_idle_ms: -1 is out of range 0..86400000"), std::string::npos) << e;
+}
+
 // One source of truth: posegraphd.toml's [modbus] defaults and ranges are the server's.
 TEST(DaemonConfig, ModbusDefaultsAndRangesAreTheServers) {
   auto r = parse_config(kMin, "box.toml");
@@ -96,6 +105,7 @@ TEST(DaemonConfig, ModbusDefaultsAndRangesAreTheServers) {
   EXPECT_EQ(r->unit_id, m.unit_id);
   EXPECT_EQ(r->max_clients, m.max_clients);
   EXPECT_EQ(r->idle_timeout_ms, m.idle_timeout_ms);
+  EXPECT_EQ(r->evict_idle_ms, m.evict_idle_ms);
 
   // Just past each end of a range: the configuration and the server refuse it alike.
   SnapshotStore store;

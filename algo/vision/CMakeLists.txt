@@ -6,6 +6,6 @@ posegraph_add_library(posegraph_vision
   plate.cpp
   encode.cpp
   DEPS posegraph_core
-  PRIVATE_DEPS PkgConfig::TOMLPP)
+  PRIVATE_DEPS posegraph_toml)
 # The key's per-pixel loops are written plainly for the vectoriser (as the matcher's).
 set_source_files_properties(segment.cpp PROPERTIES COMPILE_OPTIONS "-O3")

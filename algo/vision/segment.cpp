@@ -79,7 +79,6 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
 }
 
 constexpr int kHistBins = 32;
-const int kSiting = std::getenv("SITING") ? std::atoi(std::getenv("SITING")) : 0;  // chroma histogram: 8 levels of U and V per bin
 
 }  // namespace
 

@@ -15,6 +15,7 @@ inline constexpr IntLimit kPort{502, 1, 65535};  // the server also takes 0: any
 inline constexpr IntLimit kUnitId{1, 0, 255};
 inline constexpr IntLimit kMaxClients{16, 1, 256};
 inline constexpr IntLimit kIdleTimeoutMs{60000, 100, 86400000};
+inline constexpr IntLimit kEvictIdleMs{5000, 0, 86400000};  // 0 = never evict
 inline constexpr IntLimit kFrameTimeoutMs{1000, 1, 60000};  // server only, not configurable
 }  // namespace modbus_limits
 

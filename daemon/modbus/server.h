@@ -32,6 +32,10 @@ struct ModbusServerConfig {
   std::vector<std::string> allow;
   // Further connections are accepted and closed at once.
   int max_clients = modbus_limits::kMaxClients.def;
+  // ... unless one can evict: with every slot taken, a new (allowed) connection evicts the
+  // least recently active client that has had no complete request for at least this long, so
+  // a PLC that rebooted is not locked out by its own half-open connections. 0 = never evict.
+  int evict_idle_ms = modbus_limits::kEvictIdleMs.def;
   // A client without a complete request for this long is closed.
   int idle_timeout_ms = modbus_limits::kIdleTimeoutMs.def;
   // A started request must be complete within this, else the client is closed.
@@ -46,6 +50,7 @@ class ModbusServer {
     std::uint64_t requests = 0;       // complete requests received (answered or not)
     std::uint64_t exceptions = 0;     // exception replies sent
     std::uint64_t refused = 0;        // connections refused: allow list or max_clients
+    std::uint64_t evicted = 0;        // idle clients closed to make room for a new connection
     std::uint64_t timeouts = 0;       // clients closed for idleness
     std::uint64_t garbage = 0;        // clients closed for not speaking Modbus/TCP
     std::uint64_t accepted = 0;       // connections accepted into a client slot
