@@ -74,6 +74,7 @@ struct ControlRequests {
   std::atomic<bool> reacquire{false};
   std::atomic<bool> reset_counters{false};
   std::atomic<bool> output_enabled{true};
+  std::atomic<bool> learn_plate{false};  // learn a new clean plate (register 1003)
 };
 
 }  // namespace posegraph::daemon

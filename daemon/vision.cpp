@@ -78,6 +78,10 @@ void Daemon::take_control_requests(Vision& v) {
     log(LogLevel::Info, "vision", "re-acquire requested over Modbus: searching the whole graph");
   }
   if (control_.reset_counters.exchange(false)) queue_.reset_dropped();
+  if (control_.learn_plate.exchange(false)) {
+    log(LogLevel::Info, "vision", "plate requested over Modbus: learning a new clean plate once nobody is in view");
+    v.plate.request();
+  }
 }
 
 // The REACQUIRE input: a rising edge asks for a global re-search.

@@ -492,11 +492,14 @@ TEST(ModbusServer, WritesToTheControlBlockWhenAllowed) {
   EXPECT_EQ(c.read(false, 1000, 1), (std::vector<std::uint16_t>{0}));  // reads 0
   EXPECT_EQ(modbus_write_register(m, 1001, 1), 1);
   EXPECT_TRUE(h.control.reset_counters.load());
+  EXPECT_EQ(modbus_write_register(m, 1003, 1), 1);  // learn plate (was reserved: refused)
+  EXPECT_TRUE(h.control.learn_plate.load());
+  EXPECT_EQ(c.read(false, 1003, 1), (std::vector<std::uint16_t>{0}));  // a trigger: reads 0
 
   // Bad values and addresses change nothing.
   EXPECT_EQ(modbus_write_register(m, 1002, 2), -1);
   EXPECT_EQ(errno, EMBXILVAL);
-  EXPECT_EQ(modbus_write_register(m, 1003, 1), -1);
+  EXPECT_EQ(modbus_write_register(m, 1003, 2), -1);
   EXPECT_EQ(errno, EMBXILVAL);
   for (int address : {0, 16, 999, 1004}) {
     EXPECT_EQ(modbus_write_register(m, address, 1), -1) << address;

@@ -241,7 +241,9 @@ TEST(Registers, ControlBlock) {
   EXPECT_FALSE(control_value_valid(1000, 2));
   EXPECT_FALSE(control_value_valid(1002, 0xFFFF));
   EXPECT_TRUE(control_value_valid(1003, 0));
-  EXPECT_FALSE(control_value_valid(1003, 1));
+  // 1003 was reserved (only 0 accepted); it is now the learn-plate trigger (issue 8).
+  EXPECT_TRUE(control_value_valid(1003, 1));
+  EXPECT_FALSE(control_value_valid(1003, 2));
   EXPECT_FALSE(control_value_valid(1004, 0));
 
   ControlRequests c;

@@ -137,9 +137,8 @@ bool control_value_valid(int address, std::uint16_t value) {
     case reg::kControlReacquire:
     case reg::kControlResetCounters:
     case reg::kControlOutputEnable:
+    case reg::kControlLearnPlate:
       return value <= 1;
-    case reg::kControlReserved:
-      return value == 0;
     default:
       return false;
   }
@@ -156,6 +155,9 @@ void apply_control_write(int address, std::uint16_t value, ControlRequests& cont
     case reg::kControlOutputEnable:
       control.output_enabled.store(value == 1);
       break;
+    case reg::kControlLearnPlate:
+      if (value == 1) control.learn_plate.store(true);
+      break;
     default:
       break;
   }
@@ -167,7 +169,7 @@ void encode_control_block(const ControlRequests& control, std::span<std::uint16_
   regs[0] = 0;  // re-acquire is a trigger
   regs[1] = 0;  // so is reset counters
   regs[2] = control.output_enabled.load() ? 1 : 0;
-  regs[3] = 0;
+  regs[3] = 0;  // learn plate is a trigger
 }
 
 }  // namespace posegraph::daemon

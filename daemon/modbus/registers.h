@@ -16,7 +16,7 @@
 //   [1000] re-acquire: write 1 to request a global re-search (reads 0)
 //   [1001] reset counters: write 1 to reset the dropped-frames counter (reads 0)
 //   [1002] output enable: write 1/0; reads the current state
-//   [1003] reserved (reads 0, only 0 may be written)
+//   [1003] learn plate: write 1 to learn a new clean plate once nobody is in view (reads 0)
 #include <cstdint>
 #include <span>
 
@@ -51,7 +51,7 @@ inline constexpr int kControlBase = 1000;
 inline constexpr int kControlReacquire = 1000;
 inline constexpr int kControlResetCounters = 1001;
 inline constexpr int kControlOutputEnable = 1002;
-inline constexpr int kControlReserved = 1003;
+inline constexpr int kControlLearnPlate = 1003;
 inline constexpr int kControlCount = 4;
 }  // namespace reg
 
