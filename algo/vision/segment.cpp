@@ -7,15 +7,19 @@
 #include "algo/vision/plate.h"
 
 // Pipeline (all on preallocated buffers):
-//  1. block planes: mean luma and chroma of every 2x2 block (YUV420/NV12 chroma as it comes;
-//     BGR averaged, then BT.601 limited range);
-//  2. screen model from a sample of the blocks (border rows and columns weighted up): the
+//  1. block planes: mean luma and chroma of one 2x2 block in every 4x4-pixel cell (YUV420/NV12
+//     chroma as it comes; BGR averaged, then BT.601 limited range);
+//  2. screen model from a sample of those blocks (border rows and columns weighted up): the
 //     dominant chroma cluster gives the screen's hue direction k and its saturation s =
 //     (chroma . k) / (Y - 16);
 //  3. per block: sure background (hue within max_hue_deg of k, saturation >= sure_bg * s),
 //     sure person (saturation < sure_fg * s, or hue far off), uncertain between; with a clean
 //     plate the plate's verdict (shadow-tolerant: darker with the expected chroma is still
-//     background) overrides the key wherever the key is not sure background;
+//     background) overrides the key wherever the key is not sure background. Coarse to fine:
+//     the cells' sample blocks first; a cell that is sure and agrees with its eight neighbours
+//     takes that class for all its blocks, only the others are made and classified in full
+//     (most of a frame is uniform screen or uniform person, so most of it is read once at a
+//     quarter of the blocks);
 //  4. 3x3 majority with uncertain = 1/2 (the neighbours decide), run-based connected components
 //     (8-connected person, 4-connected holes), the person's component chosen by continuity with
 //     the tracked box and by size, small holes filled;
@@ -124,6 +128,9 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   bu_.resize(blocks);
   bv_.resize(blocks);
   ignore_.assign(blocks, 0);
+  const std::size_t ncx = static_cast<std::size_t>((cw_ + 1) / 2), ncy = static_cast<std::size_t>((ch_ + 1) / 2);
+  cell_.resize(ncx * ncy + 1);
+  coarse_.resize((ncy + 2) * (ncx + 2) + 2 * (ncy + 2) * ncx + 1);
   hist_.resize(kHistBins * kHistBins);
   samples_.resize(3 * blocks);
   y_max_.resize(blocks);
@@ -255,49 +262,45 @@ void Segmenter::legacy_key(const FrameView& f, std::uint8_t* key) noexcept {
   std::memcpy(key + static_cast<std::size_t>(h + 1) * s, key + static_cast<std::size_t>(h) * s, s);
 }
 
-// Mean luma and chroma per 2x2 block.
-void Segmenter::block_planes(const FrameView& f) noexcept {
+// Mean luma and chroma of the 2x2 blocks bx0, bx0 + step, ... <= bx1 of block row by.
+void Segmenter::block_span(const FrameView& f, int by, int bx0, int bx1, int step) noexcept {
   const int w = w_, h = h_, cw = cw_;
-  for (int by = 0; by < ch_; ++by) {
-    const int y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
-    std::uint8_t* oy = by_.data() + static_cast<std::size_t>(by) * cw;
-    std::uint8_t* ou = bu_.data() + static_cast<std::size_t>(by) * cw;
-    std::uint8_t* ov = bv_.data() + static_cast<std::size_t>(by) * cw;
-    if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
-      const int ib = f.format == PixelFormat::BGR24 ? 0 : 2, ir = 2 - ib;
-      const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
-      const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
-      // Two passes the vectoriser handles: the two rows added, then each block's pair of
-      // pixels added and converted (4x the mean; the conversion's coefficients absorb it).
-      std::uint16_t* rs = rowsum_.data();
-      const int n3 = 3 * w;
-      for (int i = 0; i < n3; ++i) rs[i] = static_cast<std::uint16_t>(p0[i] + p1[i]);
-      if (w & 1) {  // odd width: the last column counted twice
-        for (int c = 0; c < 3; ++c) rs[n3 + c] = rs[n3 - 3 + c];
-      }
-      for (int bx = 0; bx < cw; ++bx) {
-        const std::uint16_t* a = rs + 6 * bx;
-        const std::int32_t b = a[ib] + a[ib + 3], g = a[1] + a[4], r = a[ir] + a[ir + 3];
-        oy[bx] = static_cast<std::uint8_t>(16 + ((66 * r + 129 * g + 25 * b + 512) >> 10));
-        ou[bx] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 512) >> 10));
-        ov[bx] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 512) >> 10));
-      }
-    } else {
-      const bool nv12 = f.format == PixelFormat::NV12;
-      const std::uint8_t* l0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
-      const std::uint8_t* l1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
-      const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
-      const std::uint8_t* v = nv12 ? u + 1 : f.planes[2] + static_cast<std::size_t>(by) * f.strides[2];
-      const int full = w / 2;
-      for (int bx = 0; bx < full; ++bx)
+  const int y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
+  std::uint8_t* oy = by_.data() + static_cast<std::size_t>(by) * cw;
+  std::uint8_t* ou = bu_.data() + static_cast<std::size_t>(by) * cw;
+  std::uint8_t* ov = bv_.data() + static_cast<std::size_t>(by) * cw;
+  if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
+    const int ib = f.format == PixelFormat::BGR24 ? 0 : 2, ir = 2 - ib;
+    const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+    const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+    // Two passes the vectoriser handles: the two rows added (over the span), then each
+    // block's pair of pixels added and converted (4x the mean; the coefficients absorb it).
+    std::uint16_t* rs = rowsum_.data();
+    const int i0 = 6 * bx0, i1 = std::min(6 * bx1 + 6, 3 * w);
+    for (int i = i0; i < i1; ++i) rs[i] = static_cast<std::uint16_t>(p0[i] + p1[i]);
+    if ((w & 1) && i1 == 3 * w) {  // odd width: the last column counted twice
+      for (int c = 0; c < 3; ++c) rs[i1 + c] = rs[i1 - 3 + c];
+    }
+    for (int bx = bx0; bx <= bx1; bx += step) {
+      const std::uint16_t* a = rs + 6 * bx;
+      const std::int32_t b = a[ib] + a[ib + 3], g = a[1] + a[4], r = a[ir] + a[ir + 3];
+      oy[bx] = static_cast<std::uint8_t>(16 + ((66 * r + 129 * g + 25 * b + 512) >> 10));
+      ou[bx] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 512) >> 10));
+      ov[bx] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 512) >> 10));
+    }
+  } else {
+    const bool nv12 = f.format == PixelFormat::NV12;
+    const std::uint8_t* l0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+    const std::uint8_t* l1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+    const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
+    const std::uint8_t* v = nv12 ? u + 1 : f.planes[2] + static_cast<std::size_t>(by) * f.strides[2];
+    const int full = w / 2, cs = nv12 ? 2 : 1;
+    for (int bx = bx0; bx <= bx1; bx += step) {
+      if (bx < full)
         oy[bx] = static_cast<std::uint8_t>((l0[2 * bx] + l0[2 * bx + 1] + l1[2 * bx] + l1[2 * bx + 1] + 2) >> 2);
-      if (full < cw) oy[full] = static_cast<std::uint8_t>((l0[2 * full] + l1[2 * full] + 1) >> 1);
-      if (nv12) {
-        for (int bx = 0; bx < cw; ++bx) ou[bx] = u[2 * bx], ov[bx] = v[2 * bx];
-      } else {
-        std::memcpy(ou, u, cw);
-        std::memcpy(ov, v, cw);
-      }
+      else
+        oy[bx] = static_cast<std::uint8_t>((l0[2 * bx] + l1[2 * bx] + 1) >> 1);
+      ou[bx] = u[cs * bx], ov[bx] = v[cs * bx];
     }
   }
 }
@@ -454,70 +457,142 @@ inline int Segmenter::plate_class(int y, int u, int v, int py, int pu, int pv, i
   return 1;
 }
 
-// Classes of all blocks into tmp_ (rows 1..ch, columns 1..cw) with a replicated border ring.
-void Segmenter::classify_blocks() noexcept {
-  const int cw = cw_, s = stride_;
-  const bool plate = plate_ && plate_state_ == PlateState::InUse;
-  long key_bg = 0, disagree = 0;
-  for (int by = 0; by < ch_; ++by) {
-    const std::size_t row = static_cast<std::size_t>(by) * cw;
-    const std::uint8_t* ry = by_.data() + row;
-    const std::uint8_t* ru = bu_.data() + row;
-    const std::uint8_t* rv = bv_.data() + row;
-    std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(by + 1) * s + 1;
-    if (screen_.valid) {
-      // key_class(), branch-free for the vectoriser.
-      const std::int32_t ku = ku_, kv = kv_, tb = thr_bg_, tf = thr_fg_, t1 = tan_, t2 = tan2_, ma = min_along_;
-      const std::int32_t yu = y_unsure_, yp = y_person_;
-      for (int bx = 0; bx < cw; ++bx) {
-        const std::int32_t y = ry[bx], cu = ru[bx] - 128, cv = rv[bx] - 128;
-        const std::int32_t along = ku * cu + kv * cv;
-        const std::int32_t pr = kv * cu - ku * cv;
-        const std::int32_t perp = pr < 0 ? -pr : pr;
-        const std::int32_t yb = y - 16 > 12 ? y - 16 : 12;
-        const std::int32_t person = (along < tf * yb) | (perp * 256 > t2 * along + (6 << 16)) | (y > yp);
-        const std::int32_t screen = (along >= tb * yb) & (along >= ma) & (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
-        o[bx] = static_cast<std::uint8_t>(1 + person - (screen & (person ^ 1)));
-      }
-    } else {
-      std::memset(o, 1, cw);  // no screen: only a plate can decide
+// Classes (0 sure background, 1 uncertain, 2 sure person: key, then plate, then ignore) of the
+// blocks bx0, bx0 + step, ... <= bx1 of block row by into tmp_; counts for the stale check.
+void Segmenter::classify_span(int by, int bx0, int bx1, int step, bool plate, long& key_bg, long& disagree) noexcept {
+  const std::size_t row = static_cast<std::size_t>(by) * cw_;
+  const std::uint8_t* ry = by_.data() + row;
+  const std::uint8_t* ru = bu_.data() + row;
+  const std::uint8_t* rv = bv_.data() + row;
+  std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(by + 1) * stride_ + 1;
+  if (screen_.valid) {
+    // key_class(), branch-free.
+    const std::int32_t ku = ku_, kv = kv_, tb = thr_bg_, tf = thr_fg_, t1 = tan_, t2 = tan2_, ma = min_along_;
+    const std::int32_t yu = y_unsure_, yp = y_person_;
+    for (int bx = bx0; bx <= bx1; bx += step) {
+      const std::int32_t y = ry[bx], cu = ru[bx] - 128, cv = rv[bx] - 128;
+      const std::int32_t along = ku * cu + kv * cv;
+      const std::int32_t pr = kv * cu - ku * cv;
+      const std::int32_t perp = pr < 0 ? -pr : pr;
+      const std::int32_t yb = y - 16 > 12 ? y - 16 : 12;
+      const std::int32_t person = (along < tf * yb) | (perp * 256 > t2 * along + (6 << 16)) | (y > yp);
+      const std::int32_t screen = (along >= tb * yb) & (along >= ma) & (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
+      o[bx] = static_cast<std::uint8_t>(1 + person - (screen & (person ^ 1)));
     }
-    if (plate) {
-      const std::uint8_t* py = plate_->block_y() + row;
-      const std::uint8_t* pu = plate_->u_mean() + row;
-      const std::uint8_t* pv = plate_->v_mean() + row;
-      const std::uint8_t* ps = plate_->c_spread() + row;
-      for (int bx = 0; bx < cw; ++bx) {
-        const int k = o[bx];
-        const int p = plate_class(ry[bx], ru[bx], rv[bx], py[bx], pu[bx], pv[bx], ps[bx]);
-        key_bg += k == 0;
-        disagree += k == 0 && p == 2;
-        o[bx] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 ? k : p));
-      }
-    }
-    if (have_ignore_) {
-      const std::uint8_t* ig = ignore_.data() + row;
-      for (int bx = 0; bx < cw; ++bx)
-        if (ig[bx]) o[bx] = 0;
+  } else {
+    for (int bx = bx0; bx <= bx1; bx += step) o[bx] = 1;  // no screen: only a plate can decide
+  }
+  if (plate) {
+    const std::uint8_t* py = plate_->block_y() + row;
+    const std::uint8_t* pu = plate_->u_mean() + row;
+    const std::uint8_t* pv = plate_->v_mean() + row;
+    const std::uint8_t* ps = plate_->c_spread() + row;
+    for (int bx = bx0; bx <= bx1; bx += step) {
+      const int k = o[bx];
+      const int p = plate_class(ry[bx], ru[bx], rv[bx], py[bx], pu[bx], pv[bx], ps[bx]);
+      key_bg += k == 0;
+      disagree += k == 0 && p == 2;
+      o[bx] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 ? k : p));
     }
   }
+  if (have_ignore_) {
+    const std::uint8_t* ig = ignore_.data() + row;
+    for (int bx = bx0; bx <= bx1; bx += step)
+      if (ig[bx]) o[bx] = 0;
+  }
+}
+
+// Classes of all blocks into tmp_ (rows 1..ch, columns 1..cw) with a replicated border ring,
+// coarse to fine: first one block per 2x2 of blocks (a 4x4-pixel cell: the even blocks of the
+// even block rows, which block_span() has made and the screen model was estimated from); a
+// cell that is sure background or sure person with all eight neighbouring cells the same is
+// filled with that class; only the others (the person's edge, uncertain regions) get all of
+// their blocks made and classified.
+void Segmenter::classify_blocks(const FrameView& f) noexcept {
+  const int cw = cw_, ch = ch_, s = stride_;
+  const int ncx = (cw + 1) / 2, ncy = (ch + 1) / 2;
+  bool plate = plate_ && plate_state_ == PlateState::InUse;
+  long key_bg = 0, disagree = 0, unused = 0;
+  for (int by = 0; by < ch; by += 2) classify_span(by, 0, cw - 1, 2, plate, key_bg, disagree);
   // Stale plate: much of what the key sees as screen, the plate says is not (the camera
   // moved, the lights changed). Reported; this frame is classified again without it.
-  if (plate && key_bg > 64 && disagree * 5 > key_bg) {
+  if (plate && key_bg > 16 && disagree * 5 > key_bg) {
     plate_state_ = PlateState::Stale;
-    classify_blocks();
-    plate_state_ = PlateState::Stale;
-    return;
+    plate = false;
+    for (int by = 0; by < ch; by += 2) classify_span(by, 0, cw - 1, 2, false, unused, unused);
   }
+  // Uniform cells: the 3x3 minimum and maximum of the coarse classes agree (and are not 1),
+  // on a copy of the coarse grid with a replicated border ring, rows then columns.
   std::uint8_t* g = tmp_.data();
-  for (int y = 1; y <= ch_; ++y) {
+  const int ps = ncx + 2;
+  std::uint8_t* cg = coarse_.data();  // (ncy + 2) x ps
+  for (int cy = 0; cy < ncy; ++cy) {
+    const std::uint8_t* src = g + static_cast<std::size_t>(2 * cy + 1) * s + 1;
+    std::uint8_t* d = cg + static_cast<std::size_t>(cy + 1) * ps + 1;
+    for (int cx = 0; cx < ncx; ++cx) d[cx] = src[2 * cx];
+    d[-1] = d[0], d[ncx] = d[ncx - 1];
+  }
+  std::memcpy(cg, cg + ps, ps);
+  std::memcpy(cg + static_cast<std::size_t>(ncy + 1) * ps, cg + static_cast<std::size_t>(ncy) * ps, ps);
+  std::uint8_t* hmin = coarse_.data() + static_cast<std::size_t>(ncy + 2) * ps;  // (ncy + 2) x ncx
+  std::uint8_t* hmax = hmin + static_cast<std::size_t>(ncy + 2) * ncx;
+  for (int cy = 0; cy < ncy + 2; ++cy) {
+    const std::uint8_t* r = cg + static_cast<std::size_t>(cy) * ps;
+    std::uint8_t* lo = hmin + static_cast<std::size_t>(cy) * ncx;
+    std::uint8_t* hi = hmax + static_cast<std::size_t>(cy) * ncx;
+    for (int cx = 0; cx < ncx; ++cx) {
+      lo[cx] = std::min(std::min(r[cx], r[cx + 1]), r[cx + 2]);
+      hi[cx] = std::max(std::max(r[cx], r[cx + 1]), r[cx + 2]);
+    }
+  }
+  std::uint8_t* uni = cell_.data();  // 0: refine; else class + 1
+  for (int cy = 0; cy < ncy; ++cy) {
+    const std::uint8_t* l0 = hmin + static_cast<std::size_t>(cy) * ncx;
+    const std::uint8_t* h0 = hmax + static_cast<std::size_t>(cy) * ncx;
+    std::uint8_t* u = uni + static_cast<std::size_t>(cy) * ncx;
+    for (int cx = 0; cx < ncx; ++cx) {
+      const int lo = std::min(std::min(l0[cx], l0[cx + ncx]), l0[cx + 2 * ncx]);
+      const int hi = std::max(std::max(h0[cx], h0[cx + ncx]), h0[cx + 2 * ncx]);
+      u[cx] = static_cast<std::uint8_t>(lo == hi && lo != 1 ? lo + 1 : 0);
+    }
+  }
+  for (int cy = 0; cy < ncy; ++cy) {
+    const std::uint8_t* ur = uni + static_cast<std::size_t>(cy) * ncx;
+    const int by0 = 2 * cy, by1 = std::min(by0 + 1, ch - 1);
+    for (int cx = 0; cx < ncx;) {
+      if (ur[cx]) {  // uniform: the cell's class (pixel_class() reads the sample's planes)
+        const std::uint8_t c = static_cast<std::uint8_t>(ur[cx] - 1);
+        const int bx0 = 2 * cx, bx1 = std::min(bx0 + 1, cw - 1);
+        for (int by = by0; by <= by1; ++by) {
+          std::uint8_t* o = g + static_cast<std::size_t>(by + 1) * s + 1;
+          o[bx0] = o[bx1] = c;
+          if (have_ignore_) {
+            const std::uint8_t* ig = ignore_.data() + static_cast<std::size_t>(by) * cw;
+            if (ig[bx0]) o[bx0] = 0;
+            if (ig[bx1]) o[bx1] = 0;
+          }
+        }
+        ++cx;
+        continue;
+      }
+      int cx1 = cx;
+      while (cx1 + 1 < ncx && !ur[cx1 + 1]) ++cx1;
+      const int bx0 = 2 * cx, bx1 = std::min(2 * cx1 + 1, cw - 1);
+      for (int by = by0; by <= by1; ++by) {
+        block_span(f, by, bx0, bx1, 1);
+        classify_span(by, bx0, bx1, 1, plate, unused, unused);
+      }
+      cx = cx1 + 1;
+    }
+  }
+  for (int y = 1; y <= ch; ++y) {
     std::uint8_t* r = g + static_cast<std::size_t>(y) * s;
     r[0] = r[1];
     r[cw + 1] = r[cw];
     std::memset(r + cw + 2, 0, s - cw - 2);
   }
   std::memcpy(g, g + s, s);
-  std::memcpy(g + static_cast<std::size_t>(ch_ + 1) * s, g + static_cast<std::size_t>(ch_) * s, s);
+  std::memcpy(g + static_cast<std::size_t>(ch + 1) * s, g + static_cast<std::size_t>(ch) * s, s);
 }
 
 // 3x3 sum >= threshold from `in` into 0/1 `out`, eight cells per step (per-byte sums <= 18).
@@ -685,7 +760,8 @@ std::int32_t Segmenter::holes(std::int32_t nk, const Box& box, int /*max_hole*/)
 // Full-resolution class of one pixel: its own colour (BGR) or its own luma with its block's
 // chroma (YUV), against the key and the plate.
 int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
-  const std::size_t bi = static_cast<std::size_t>(y >> 1) * cw_ + (x >> 1);
+  const std::size_t bi = plane_index(x >> 1, y >> 1);
+  const std::size_t bo = static_cast<std::size_t>(y >> 1) * cw_ + (x >> 1);  // own block
   int yy, uu, vv;
   if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
     const std::uint8_t* p = f.planes[0] + static_cast<std::size_t>(y) * f.strides[0] + 3 * x;
@@ -695,7 +771,7 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
     yy = f.planes[0][static_cast<std::size_t>(y) * f.strides[0] + x];
     uu = bu_[bi], vv = bv_[bi];
   }
-  if (have_ignore_ && ignore_[bi]) return 0;
+  if (have_ignore_ && ignore_[bo]) return 0;
   const bool yuv = !(f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24);
   int k = 1;
   bool lean = false;
@@ -716,7 +792,7 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
         for (int dx = -1; dx <= 1; ++dx) {
           const int nx = bx + dx, ny = by + dy;
           if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
-          const std::size_t j = static_cast<std::size_t>(ny) * cw_ + nx;
+          const std::size_t j = plane_index(nx, ny);
           const int d = std::abs(by_[j] - yy) + (std::abs(2 * nx - x) + std::abs(2 * ny - y)) / 2;
           if (d < best) best = d, bj = j;
         }
@@ -728,7 +804,7 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
   if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint
   if (!plate_ || plate_state_ != PlateState::InUse || k == 0) return k;
   const int p = plate_class(yy, uu, vv, plate_->y_mean()[static_cast<std::size_t>(y) * w_ + x],
-                            plate_->u_mean()[bi], plate_->v_mean()[bi], plate_->c_spread()[bi]);
+                            plate_->u_mean()[bo], plate_->v_mean()[bo], plate_->c_spread()[bo]);
   return p == 1 ? k : p;
 }
 
@@ -872,7 +948,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     return true;
   }
 
-  block_planes(f);
+  for (int by = 0; by < ch_; by += 2) block_span(f, by, 0, cw_ - 1, 2);  // the coarse sample
   estimate_screen();
   if (plate_state_ == PlateState::Stale) plate_state_ = PlateState::InUse;  // re-checked per frame
   if (plate_ && plate_state_ == PlateState::InUse) {
@@ -895,7 +971,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     last_box_ = {};
     return false;
   }
-  classify_blocks();
+  classify_blocks(f);
   if (opt_.denoise)
     majority(tmp_.data(), fg_.data(), cw_, ch_, 9);
   else

@@ -94,9 +94,10 @@ class Segmenter {
     std::int32_t x0, y0, x1, y1;
   };
   void legacy_key(const FrameView& frame, std::uint8_t* key) noexcept;
-  void block_planes(const FrameView& frame) noexcept;
+  void block_span(const FrameView& frame, int by, int bx0, int bx1, int step) noexcept;
   void estimate_screen() noexcept;
-  void classify_blocks() noexcept;
+  void classify_span(int by, int bx0, int bx1, int step, bool plate, long& key_bg, long& disagree) noexcept;
+  void classify_blocks(const FrameView& frame) noexcept;
   void majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept;
   std::int32_t label(const std::uint8_t* grid, int gw, int gh) noexcept;
   std::int32_t choose(std::int32_t nr, int scale) noexcept;
@@ -118,6 +119,13 @@ class Segmenter {
   std::vector<std::uint8_t> by_, bu_, bv_;  // per 2x2 block: mean luma, chroma
   std::vector<std::uint16_t> rowsum_;        // BGR: two rows added (3 * w + 3)
   std::vector<std::uint8_t> ignore_;        // per block: 1 = ignore
+  std::vector<std::uint8_t> cell_;          // per 2x2 blocks: uniform class + 1, 0 = refine
+  std::vector<std::uint8_t> coarse_;        // the cells' classes (bordered), 3x3 min and max
+  // The planes of block (bx, by): its own, or its cell's sample when the cell was uniform.
+  std::size_t plane_index(int bx, int by) const noexcept {
+    const std::size_t c = static_cast<std::size_t>(by >> 1) * ((cw_ + 1) / 2) + (bx >> 1);
+    return cell_[c] ? static_cast<std::size_t>(by & ~1) * cw_ + (bx & ~1) : static_cast<std::size_t>(by) * cw_ + bx;
+  }
   bool have_ignore_ = false;
   std::vector<Run> runs_, gaps_;
   std::vector<std::int32_t> parent_, area_;
