@@ -30,6 +30,7 @@ posegraph_add_test(test_frame_folder test_frame_folder.cpp LIBS posegraph_frame_
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal_mock)
 posegraph_add_test(test_clock test_clock.cpp LIBS posegraph_hal_mock Threads::Threads)
 posegraph_add_test(test_daemon_config test_daemon_config.cpp LIBS posegraph_daemon)
+posegraph_add_test(test_status_word test_status_word.cpp LIBS posegraph_daemon)
 posegraph_add_test(test_bounded_input test_bounded_input.cpp LIBS posegraph_daemon posegraph_toml)
 posegraph_add_test(test_log test_log.cpp LIBS posegraph_modbus PkgConfig::MODBUS Threads::Threads)
 posegraph_add_test(test_frame_queue test_frame_queue.cpp LIBS posegraph_daemon)

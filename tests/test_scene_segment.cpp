@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -182,6 +183,15 @@ TEST_F(SceneTest, BadFramesHaveAClearStatus) {
   EXPECT_FALSE(seg.segment(frame.view_bgr(), sil));
   EXPECT_EQ(sil.status, SegmentStatus::BadFrame);
   EXPECT_TRUE(sil.box.empty());
+  // A person touching all four borders (arms and legs out of the frame) without filling it.
+  Image8 cross(640, 480, 1, 0);
+  for (int y = 0; y < 480; ++y)
+    for (int x = 0; x < 640; ++x)
+      if (std::abs(x - 320) < 50 || std::abs(y - 240) < 40) cross.row(y)[x] = 255;
+  compose_scene(cross, nullptr, SceneOptions{}, frame, truth);
+  EXPECT_FALSE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_EQ(sil.status, SegmentStatus::BadFrame);
+  EXPECT_EQ(sil.area, 0);
   EXPECT_FALSE(seg.segment(Image8(320, 240, 3).view_bgr(), sil));
   EXPECT_EQ(sil.status, SegmentStatus::WrongFrame);
   // A plate of another size is refused.
