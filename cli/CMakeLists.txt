@@ -11,7 +11,8 @@ add_executable(posegraph
   track.cpp
   eval.cpp
   demo.cpp
-  plate.cpp)
+  plate.cpp
+  check_setup.cpp)
 target_link_libraries(posegraph PRIVATE posegraph_algo posegraph_frame_folder posegraph_flags CLI11::CLI11)
 target_compile_definitions(posegraph PRIVATE POSEGRAPH_VERSION="${PROJECT_VERSION}")
 if(POSEGRAPH_HAVE_OPENCV)

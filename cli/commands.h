@@ -30,6 +30,7 @@ Command add_track(CLI::App& app);
 Command add_eval(CLI::App& app);
 Command add_demo(CLI::App& app);
 Command add_plate(CLI::App& app);
+Command add_check_setup(CLI::App& app);
 
 // build
 int print_build(const BuildReport& r, const std::string& out);

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "posegraph " POSEGRAPH_VERSION);
   const std::vector<Command> commands{add_build(app),  add_info(app), add_export_nodes(app), add_render(app),
                                       add_track(app), add_eval(app), add_demo(app),
-                                      add_plate(app)};
+                                      add_plate(app), add_check_setup(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

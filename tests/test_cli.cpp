@@ -103,4 +103,37 @@ TEST(Cli, BadCommandLinesExitTwoNamingTheOption) {
   EXPECT_FALSE(fs::exists(d / "x"));
 }
 
+// check-setup (issue 8) on rendered frames: the T-stance in front of the flat screen is usable
+// (exit 0, a picture); no person, or a person nearer the border than asked, is unusable
+// (exit 1, saying why). The empty scene is the same render at a scale that leaves no person.
+TEST(Cli, CheckSetupReportsUsableAndUnusableInstallations) {
+  const TempFolder d;
+  GenOptions o;
+  o.seconds = 1;
+  ASSERT_TRUE(write_bvh(d / "tpose.bvh", generate_motion(MotionKind::TPose, o)).ok());
+  CliRun r = posegraph_cli("render '" + d / "tpose.bvh" + "' --every 15 --out '" + d / "person" + "'");
+  if (r.out.find("without OpenCV") != std::string::npos) GTEST_SKIP() << "posegraph built without OpenCV";
+  ASSERT_EQ(r.rc, 0) << r.out;
+  r = posegraph_cli("render '" + d / "tpose.bvh" + "' --every 15 --scale 0.000001 --out '" + d / "empty" + "'");
+  ASSERT_EQ(r.rc, 0) << r.out;
+
+  r = posegraph_cli("check-setup --empty '" + d / "empty" + "' --person '" + d / "person" + "' --out '" +
+                    d / "ok.png" + "'");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("setup usable"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("apparent height"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(d / "ok.png"));
+
+  r = posegraph_cli("check-setup --empty '" + d / "empty" + "' --person '" + d / "empty" + "' --out '" +
+                    d / "none.png" + "'");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("no person found"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(d / "none.png"));
+
+  r = posegraph_cli("check-setup --empty '" + d / "empty" + "' --person '" + d / "person" + "' --margin 400 --out '" +
+                    d / "near.png" + "'");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("border (need 400)"), std::string::npos) << r.out;
+}
+
 }  // namespace
