@@ -183,6 +183,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   sg.str("state_dir", c.state_dir);
   sg.boolean("learn_plate", c.learn_plate);
   sg.integer("plate_frames", c.plate_frames, 1, 10000);
+  sg.str("ignore_mask", c.ignore_mask);
   if (const toml::node* n = sg.get("ignore")) {
     const toml::array* a = n->as_array();
     if (!a) {
@@ -229,6 +230,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   resolve(c.graph_path);
   resolve(c.file_path);
   resolve(c.plate_path);
+  resolve(c.ignore_mask);
   for (const auto& r : c.ignore)
     if (r.x + r.width > c.width || r.y + r.height > c.height)
       return Error{line_of("segment") + "segment.ignore: rectangle [" + std::to_string(r.x) + ", " + std::to_string(r.y) +

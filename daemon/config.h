@@ -71,6 +71,7 @@ struct DaemonConfig {
     int x = 0, y = 0, width = 0, height = 0;
   };
   std::vector<Rect4> ignore;   // never the person: [[x, y, width, height], ...] in pixels
+  std::string ignore_mask;     // never the person: a frame-sized binary PGM, non-zero = ignore
 
   // [log]
   std::string log_level = "info";

@@ -22,13 +22,23 @@ PlateKeeper::PlateKeeper(const DaemonConfig& cfg, int width, int height)
       builder_(std::make_unique<PlateBuilder>(width, height)) {}
 
 void PlateKeeper::start(Segmenter& seg) {
-  if (!cfg_.ignore.empty()) {
+  if (!cfg_.ignore.empty() || !cfg_.ignore_mask.empty()) {
     Image8 ig(w_, h_, 1, 0);
+    if (!cfg_.ignore_mask.empty()) {
+      auto m = load_ignore_mask(cfg_.ignore_mask, w_, h_);
+      if (m.ok()) {
+        ig = std::move(m).value();
+        log(LogLevel::Info, "segment", "ignore mask %s loaded", cfg_.ignore_mask.c_str());
+      } else {
+        log(LogLevel::Error, "segment", "ignore mask refused: %s; keying without it", m.error().c_str());
+      }
+    }
     for (const auto& r : cfg_.ignore)
       for (int y = r.y; y < std::min(r.y + r.height, h_); ++y)
         for (int x = r.x; x < std::min(r.x + r.width, w_); ++x) ig.row(y)[x] = 255;
     seg.set_ignore(ig);
-    log(LogLevel::Info, "segment", "%zu ignore region(s) from %s", cfg_.ignore.size(), cfg_.source.c_str());
+    if (!cfg_.ignore.empty())
+      log(LogLevel::Info, "segment", "%zu ignore region(s) from %s", cfg_.ignore.size(), cfg_.source.c_str());
   }
   std::error_code ec;
   if (path_.empty()) {

@@ -157,4 +157,7 @@ TEST(DaemonConfig, SegmentSection) {
   auto outside = parse_config(std::string(kMin) + "[segment]\nignore = [[600, 0, 100, 10]]\n", "box.toml");
   ASSERT_FALSE(outside.ok());
   EXPECT_NE(outside.error().find("outside the 640x480 frame"), std::string::npos) << outside.error();
+  auto mask = parse_config(std::string(kMin) + "[segment]\nignore_mask = \"ignore.pgm\"\n", "/etc/box.toml");
+  ASSERT_TRUE(mask.ok()) << mask.error();
+  EXPECT_EQ(mask->ignore_mask, "/etc/ignore.pgm");  // relative to the config file
 }

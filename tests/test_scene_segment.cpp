@@ -248,3 +248,35 @@ TEST_F(SceneTest, PlateFileRoundTripAndChecks) {
   std::remove(path.c_str());
   EXPECT_FALSE(CleanPlate::load(path).ok());
 }
+
+// [segment] ignore as a picture: a frame-sized binary PGM; other sizes, formats and truncated
+// files are refused naming the file; non-zero pixels become 255 and the segmenter takes it.
+TEST_F(SceneTest, IgnoreMaskFromPgm) {
+  const std::string path = temp_path("ignore.pgm");
+  auto write = [&](const std::string& header, std::size_t bytes, std::uint8_t value) {
+    std::ofstream f(path, std::ios::binary);
+    f << header;
+    const std::string px(bytes, static_cast<char>(value));
+    f.write(px.data(), static_cast<std::streamsize>(px.size()));
+  };
+  write("P5\n# a comment\n640 480\n255\n", 640 * 480, 7);
+  auto m = load_ignore_mask(path, 640, 480);
+  ASSERT_TRUE(m.ok()) << m.error();
+  EXPECT_EQ(m->data[0], 255);  // non-zero = ignore
+  Segmenter seg(640, 480);
+  EXPECT_TRUE(seg.set_ignore(*m));
+  write("P5\n320 240\n255\n", 320 * 240, 0);
+  auto small = load_ignore_mask(path, 640, 480);
+  ASSERT_FALSE(small.ok());
+  EXPECT_NE(small.error().find(path + ": ignore mask is 320x240, the camera is 640x480"), std::string::npos) << small.error();
+  write("P2\n640 480\n255\n", 0, 0);
+  auto ascii = load_ignore_mask(path, 640, 480);
+  ASSERT_FALSE(ascii.ok());
+  EXPECT_NE(ascii.error().find("not a binary PGM"), std::string::npos) << ascii.error();
+  write("P5\n640 480\n255\n", 1000, 0);
+  auto cut = load_ignore_mask(path, 640, 480);
+  ASSERT_FALSE(cut.ok());
+  EXPECT_NE(cut.error().find("truncated"), std::string::npos) << cut.error();
+  EXPECT_FALSE(load_ignore_mask(path + ".none", 640, 480).ok());
+  std::remove(path.c_str());
+}

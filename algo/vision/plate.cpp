@@ -198,4 +198,35 @@ Result<CleanPlate> PlateBuilder::finish() const {
   return p;
 }
 
+Result<Image8> load_ignore_mask(const std::string& path, int width, int height) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot open the ignore mask"};
+  // Header: "P5", width, height, maxval, whitespace-separated ('#' comments), one byte of
+  // whitespace, then the pixels.
+  std::string magic;
+  in >> magic;
+  if (magic != "P5") return Error{path + ": not a binary PGM (P5) image"};
+  long v[3] = {0, 0, 0};
+  for (long& x : v) {
+    in >> std::ws;
+    while (in.peek() == '#') {
+      std::string comment;
+      std::getline(in, comment);
+      in >> std::ws;
+    }
+    if (!(in >> x)) return Error{path + ": PGM header is truncated or not a number"};
+  }
+  if (v[2] < 1 || v[2] > 255) return Error{path + ": PGM maxval " + std::to_string(v[2]) + " (8-bit masks only)"};
+  if (v[0] != width || v[1] != height)
+    return Error{path + ": ignore mask is " + std::to_string(v[0]) + "x" + std::to_string(v[1]) + ", the camera is " +
+                 std::to_string(width) + "x" + std::to_string(height)};
+  in.get();  // the single whitespace byte after maxval
+  Image8 m(width, height, 1, 0);
+  in.read(reinterpret_cast<char*>(m.data.data()), static_cast<std::streamsize>(m.data.size()));
+  if (in.gcount() != static_cast<std::streamsize>(m.data.size()))
+    return Error{path + ": PGM pixel data is truncated"};
+  for (auto& p : m.data) p = p ? 255 : 0;
+  return m;
+}
+
 }  // namespace posegraph

@@ -65,4 +65,8 @@ class PlateBuilder {
   ScreenModel last_screen_;
 };
 
+// An ignore mask for Segmenter::set_ignore() from a binary PGM (P5, maxval <= 255) of the
+// frame's size: non-zero = never the person. The message names the file and what is wrong.
+Result<Image8> load_ignore_mask(const std::string& path, int width, int height);
+
 }  // namespace posegraph
