@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # Builds the vendored libcamera 0.7.1 (Raspberry Pi fork, ../shared/vendor) into a prefix inside a
-# build tree, for the libcamera integration tests: virtual pipeline only, no IPAs, no apps.
+# build tree, for the libcamera integration tests: virtual pipeline only, no IPAs, no apps,
+# unoptimised (a test fixture: compile time is what counts), only the two libraries.
 #   scripts/build-libcamera-vendor.sh BUILD_DIR
 # Prefix: BUILD_DIR/libcamera-vendor/prefix (pkg-config files in its lib/*/pkgconfig).
-# Cached: skipped when the prefix holds a stamp with the tarball's SHA256.
+# The extracted source gets a test-only patch, tests/libcamera/virtual-camera-test-knobs.patch:
+# the virtual camera can offer YUV420, RGB888 and BGR888 besides NV12 and can stop delivering
+# after N frames (virtual.yaml keys pixel_formats and stop_after_frames).
+# Cached: skipped when the prefix holds a stamp with the SHA256 of the tarball, this script and
+# the patch.
 # Tarball: $POSEGRAPH_VENDOR_DIR (default ../shared/vendor beside the checkout).
 # Installs its Debian build dependencies with apt-get when run as root and any are missing.
 set -euo pipefail
@@ -16,6 +21,7 @@ mkdir -p "$1"
 BUILD="$(cd "$1" && pwd)"
 VENDOR="${POSEGRAPH_VENDOR_DIR:-$SRC/../shared/vendor}"
 TARBALL="$VENDOR/libcamera-0.7.1-rpt.tar.gz"
+PATCH="$SRC/tests/libcamera/virtual-camera-test-knobs.patch"
 if [ ! -f "$TARBALL" ]; then
   echo "build-libcamera-vendor.sh: $TARBALL not found (set POSEGRAPH_VENDOR_DIR)" >&2
   exit 1
@@ -23,8 +29,8 @@ fi
 WORK="$BUILD/libcamera-vendor"
 PREFIX="$WORK/prefix"
 STAMP="$PREFIX/.tarball-sha256"
-# The stamp: the tarball's SHA256 and this script's (a change of options rebuilds too).
-SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1)"
+# The stamp: the SHA256 of the tarball, this script (a change of options rebuilds too) and the patch.
+SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1) $(sha256sum "$PATCH" | cut -d' ' -f1)"
 if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$SHA" ]; then
   echo "build-libcamera-vendor.sh: $PREFIX is up to date (sha256 ${SHA%% *})"
   exit 0
@@ -57,15 +63,21 @@ mv "$WORK/libcamera-0.7.1" "$WORK/src"
 # A git archive has no version file: without one libcamera would take its version from
 # `git describe` of whatever repository encloses the build tree (posegraph's).
 echo "0.7.1+rpt20260429" >"$WORK/src/.tarball-version"
+patch -p1 -s -d "$WORK/src" <"$PATCH"
 start=$(date +%s)
-# werror off: GCC 12 at -O3 gives a false -Wrestrict in src/apps/common/options.cpp.
-meson setup "$WORK/build" "$WORK/src" --prefix "$PREFIX" --buildtype=release --wrap-mode=nodownload \
+# buildtype plain: no optimisation, no debug info (compiles fastest; the virtual camera's pixel
+# work is in the system's libyuv). werror off: it is not our code.
+meson setup "$WORK/build" "$WORK/src" --prefix "$PREFIX" --buildtype=plain --wrap-mode=nodownload \
   -Dpipelines=virtual -Dipas= -Dudev=disabled -Dv4l2=disabled -Dgstreamer=disabled \
   -Dcam=disabled -Dqcam=disabled -Dlc-compliance=disabled -Dtest=false -Ddocumentation=disabled \
   -Dpycamera=disabled -Dtracing=disabled -Drpi-awb-nn=disabled -Dsoftisp-gpu=disabled \
   -Dandroid=disabled -Dlibdw=disabled -Dlibunwind=disabled -Dwerror=false >"$WORK/meson-setup.log" 2>&1 \
   || { cat "$WORK/meson-setup.log" >&2; exit 1; }
-ninja -C "$WORK/build" -j"${POSEGRAPH_JOBS:-2}" install >"$WORK/ninja.log" 2>&1 \
+# Only what is installed: libcamera and libcamera-base (not libipa, the apps' common library,
+# ipa_verify or the ipu3 tools, which `ninja all` would build too).
+ninja -C "$WORK/build" -j"${POSEGRAPH_JOBS:-2}" src/libcamera/libcamera.so.0.7.1 >"$WORK/ninja.log" 2>&1 \
+  || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
+meson install -C "$WORK/build" --no-rebuild --quiet >>"$WORK/ninja.log" 2>&1 \
   || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
 echo "$SHA" >"$STAMP"
 echo "build-libcamera-vendor.sh: built libcamera $(PKG_CONFIG_PATH="$(dirname "$(find "$PREFIX" -name libcamera.pc | head -1)")" pkg-config --modversion libcamera) into $PREFIX in $(( $(date +%s) - start )) s"
