@@ -2,11 +2,9 @@
 // backend, serving a replayed clip over Modbus, and SIGTERM. In a cross build posegraphd runs
 // through the emulator (POSEGRAPHD_EMULATOR), and without OpenCV the replay becomes a check
 // that the stub file camera is a NoCamera fault.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <modbus/modbus.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -29,6 +27,7 @@
 #include "daemon/config.h"
 #include "daemon/modbus/registers.h"
 #include "daemon/snapshot.h"
+#include "process.h"
 #include "test_support.h"
 
 using namespace posegraph;
@@ -126,35 +125,16 @@ Proc spawn(const std::vector<std::string>& args, const std::string& tag) {
 #endif
   words.push_back(POSEGRAPHD_PATH);
   words.insert(words.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  p.pid = fork();
-  if (p.pid == 0) {
-    const int fd = ::open(p.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 2);
-    dup2(fd, 1);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
+  p.pid = test::spawn(words, p.err_path);
   return p;
 }
 
-// Waits up to `ms` for the process to exit; returns its exit status or -1 (still running).
-int wait_exit(pid_t pid, int ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  int st = 0;
-  while (std::chrono::steady_clock::now() < end) {
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return -1;
-}
+using test::OnTimeout;
+using test::wait_exit;
 
 int run(const std::vector<std::string>& args, std::string& out, const std::string& tag) {
   Proc p = spawn(args, tag);
-  const int rc = wait_exit(p.pid, 20000);
-  if (rc < 0) kill(p.pid, SIGKILL), waitpid(p.pid, nullptr, 0);
+  const int rc = wait_exit(p.pid, 20000, OnTimeout::Kill);
   out = p.stderr_text();
   return rc;
 }
@@ -251,12 +231,11 @@ TEST(Posegraphd, SigtermDuringStartupStopsWithinOneSecond) {
     return false;
   };
   ASSERT_TRUE(eventually(reading)) << p.stderr_text();
-  ASSERT_EQ(wait_exit(p.pid, 0), -1) << "finished loading 1 GiB at once: " << p.stderr_text();
+  ASSERT_EQ(wait_exit(p.pid, 0, OnTimeout::LeaveRunning), -1) << "finished loading 1 GiB at once: " << p.stderr_text();
   const auto t0 = std::chrono::steady_clock::now();
   kill(p.pid, SIGTERM);
-  const int rc = wait_exit(p.pid, 5000);
+  const int rc = wait_exit(p.pid, 5000, OnTimeout::Kill);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (rc < 0) kill(p.pid, SIGKILL), waitpid(p.pid, nullptr, 0);
   ::unlink(big.c_str());
   EXPECT_EQ(rc, 0) << p.stderr_text();
   std::printf("  SIGTERM during start-up -> exit in %.3f s\n", secs);
@@ -276,10 +255,10 @@ TEST(Posegraphd, NoCameraIsAFaultAndSigtermStopsCleanly) {
   EXPECT_TRUE(regs[reg::kStatus] & kStatusOnline);
   EXPECT_FALSE(regs[reg::kStatus] & kStatusReady);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // a few retries
-  EXPECT_EQ(wait_exit(p.pid, 0), -1) << "exited on its own: " << p.stderr_text();
+  EXPECT_EQ(wait_exit(p.pid, 0, OnTimeout::LeaveRunning), -1) << "exited on its own: " << p.stderr_text();
   const auto t0 = std::chrono::steady_clock::now();
   kill(p.pid, SIGTERM);
-  const int rc = wait_exit(p.pid, 5000);
+  const int rc = wait_exit(p.pid, 5000, OnTimeout::Kill);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(rc, 0) << p.stderr_text();
   std::printf("  SIGTERM -> exit in %.3f s\n", secs);
@@ -309,7 +288,7 @@ TEST(Posegraphd, ServesAReplayedClip) {
   EXPECT_EQ(regs[reg::kError], 0);
   EXPECT_GT(regs[reg::kConfidence], 5000);
   kill(p.pid, SIGINT);
-  EXPECT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
+  EXPECT_EQ(wait_exit(p.pid, 5000, OnTimeout::Kill), 0) << p.stderr_text();
 }
 #else
 // Built without OpenCV (a cross build): the file backend is a NoCamera fault that says why,
@@ -327,7 +306,7 @@ TEST(Posegraphd, FileBackendWithoutOpenCvIsANoCameraFault) {
   EXPECT_EQ(regs[reg::kError], static_cast<std::uint16_t>(ErrorCode::NoCamera));
   EXPECT_FALSE(regs[reg::kStatus] & kStatusReady);
   kill(p.pid, SIGINT);
-  EXPECT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
+  EXPECT_EQ(wait_exit(p.pid, 5000, OnTimeout::Kill), 0) << p.stderr_text();
   const std::string err = p.stderr_text();
   EXPECT_NE(err.find("built without OpenCV"), std::string::npos) << err;
 }
@@ -377,7 +356,7 @@ TEST(Posegraphd, GoldenReplay) {
       60000))
       << p.stderr_text();
   kill(p.pid, SIGTERM);
-  ASSERT_EQ(wait_exit(p.pid, 5000), 0) << p.stderr_text();
+  ASSERT_EQ(wait_exit(p.pid, 5000, OnTimeout::Kill), 0) << p.stderr_text();
 
   // sequence node status error confidence angles... -> the compared columns.
   constexpr unsigned kTimingBits = kStatusReady | kStatusFault | kStatusStale;
