@@ -176,13 +176,8 @@ int run_track(const TrackArgs& a) {
       sized = frame;
     }
     if (!sized.isContinuous()) sized = sized.clone();
-    FrameView v;
-    v.format = PixelFormat::BGR24;
-    v.width = sized.cols, v.height = sized.rows;
-    v.planes[0] = sized.data;
-    v.strides[0] = static_cast<int>(sized.step);
     TrackOutput o;
-    const bool got = pipe.process(v, o);
+    const bool got = pipe.process(bgr_view(sized.data, sized.cols, sized.rows, static_cast<int>(sized.step)), o);
     if (!a.preview.empty()) {
       const std::size_t k = static_cast<std::size_t>(index % (lag + 1));
       ring_in[k] = sized.clone();

@@ -26,6 +26,17 @@ struct FrameView {
   int strides[3] = {0, 0, 0};  // bytes per row of each plane
 };
 
+// A BGR24 view of interleaved rows: an Image8, or a decoded picture (OpenCV's CV_8UC3:
+// data, cols, rows, step).
+inline FrameView bgr_view(const std::uint8_t* data, int width, int height, int stride) {
+  FrameView v;
+  v.format = PixelFormat::BGR24;
+  v.width = width, v.height = height;
+  v.planes[0] = data;
+  v.strides[0] = stride;
+  return v;
+}
+
 // Owning interleaved 8-bit image (1 or 3 channels).
 struct Image8 {
   int width = 0, height = 0, channels = 1;
@@ -40,14 +51,7 @@ struct Image8 {
     return data.data() + static_cast<std::size_t>(y) * stride();
   }
   // A BGR24 (channels == 3) view of this image.
-  FrameView view_bgr() const {
-    FrameView v;
-    v.format = PixelFormat::BGR24;
-    v.width = width, v.height = height;
-    v.planes[0] = data.data();
-    v.strides[0] = stride();
-    return v;
-  }
+  FrameView view_bgr() const { return bgr_view(data.data(), width, height, stride()); }
 };
 
 }  // namespace posegraph
