@@ -15,7 +15,7 @@ target_compile_options(posegraph_libcamera_shim PRIVATE -Wall -Wextra $<$<BOOL:$
 target_link_libraries(posegraph_libcamera_shim PRIVATE ${CMAKE_DL_LIBS})
 
 posegraph_add_test(test_libcamera_virtual test_libcamera_virtual.cpp LABELS integration libcamera
-  LIBS posegraph_hal posegraph_track posegraph_offline posegraph_daemon PkgConfig::MODBUS ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
+  LIBS posegraph_hal posegraph_frame_folder posegraph_track posegraph_offline posegraph_daemon PkgConfig::MODBUS ${OpenCV_LIBS} ${CMAKE_DL_LIBS})
 target_compile_definitions(test_libcamera_virtual PRIVATE
   POSEGRAPH_LIBCAMERA_VERSION=${POSEGRAPH_LIBCAMERA_VERSION}
   POSEGRAPH_LIBCAMERA_VENDORED=$<BOOL:${_lc_vendored}>

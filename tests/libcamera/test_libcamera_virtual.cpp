@@ -3,17 +3,19 @@
 // frames tracked like offline tracking of the same JPEGs, and the real posegraphd streaming
 // from it. libcamera needs two things this machine lacks (sysfs media devices, a dma-buf
 // provider): the program re-executes itself with the LD_PRELOAD shim (libcamera_shim.c).
-// The virtual.yaml it writes holds two 640x480 cameras at 30 fps: "Bars0" (colour bars) and
-// "Demo0" (the demo clip's frames as JPEGs, each shown for 4 camera frames).
+// The virtual.yaml it writes holds 640x480 cameras at 30 fps: "Bars0" (colour bars) and
+// "Demo0" (the demo clip's frames as JPEGs, each shown for 4 camera frames), which offer NV12
+// only as the stock virtual camera does, and, through the test-only patch to the virtual
+// pipeline (virtual-camera-test-knobs.patch), cameras that offer YUV420, RGB888 and BGR888 too
+// ("BarsAll0", "DemoAll0"), BGR888 only ("BarsRgb0"), or stop delivering after a few frames
+// ("Stall0", "StallDemo0").
 #include <dlfcn.h>
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <modbus/modbus.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,7 +39,10 @@
 #include "algo/track/frame_pipeline.h"
 #include "daemon/config.h"
 #include "daemon/modbus/registers.h"
+#include "daemon/snapshot.h"
+#include "hal/file/frame_folder.h"
 #include "hal/libcamera/libcamera_camera.h"
+#include "process.h"
 #include "test_support.h"
 
 using namespace posegraph;
@@ -50,6 +55,8 @@ namespace {
 
 constexpr int kFrameRepeat = 4;  // the virtual camera shows each JPEG for 4 frames
 constexpr int kDemoFrames = 40;
+constexpr int kStallFrames = 12;       // Stall0 stops delivering after this many frames per start
+constexpr int kStallDemoFrames = 240;  // StallDemo0 likewise
 
 bool vendored() { return POSEGRAPH_LIBCAMERA_VENDORED && POSEGRAPH_LIBCAMERA_VERSION >= 100; }
 
@@ -97,21 +104,43 @@ const fs::path& demo_frames() {
   return dir;
 }
 
-std::vector<fs::path> demo_files() {
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(demo_frames())) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  return files;
+
+// The first 8 demo JPEGs, for StallDemo0: every camera manager start decodes each camera's
+// JPEGs, and the restart tests start it 50 times.
+const fs::path& short_demo_frames() {
+  static const fs::path dir = [] {
+    const fs::path d = kWork / "demo-frames-8";
+    if (fs::exists(d)) return d;
+    const fs::path tmp = kWork / ("demo-frames-8.tmp." + std::to_string(getpid()));
+    fs::create_directories(tmp);
+    const auto files = hal::list_frame_folder(demo_frames().string()).files;
+    for (std::size_t i = 0; i < 8 && i < files.size(); ++i)
+      fs::copy_file(files[i], tmp / fs::path(files[i]).filename());
+    std::error_code ec;
+    fs::rename(tmp, d, ec);  // another process may have been first: then use its folder
+    if (ec) fs::remove_all(tmp);
+    return d;
+  }();
+  return dir;
 }
 
 // The virtual camera's configuration, in the vendored prefix (the only place it reads).
+// pixel_formats and stop_after_frames are the test patch's keys.
 void write_virtual_yaml() {
   std::string formats =
       "  supported_formats:\n  - width: 640\n    height: 480\n    frame_rates:\n    - 30\n";
-  const std::string yaml = "%YAML 1.1\n---\n\"Bars0\":\n" + formats +
-                           "  test_pattern: \"bars\"\n  model: \"posegraph colour bars\"\n"
-                           "\"Demo0\":\n" + formats + "  frames:\n    path: \"" +
-                           demo_frames().string() + "/\"\n  model: \"posegraph demo clip\"\n";
+  const std::string bars = "  test_pattern: \"bars\"\n  model: \"posegraph colour bars\"\n";
+  auto frames = [](const fs::path& dir) {
+    return "  frames:\n    path: \"" + dir.string() + "/\"\n  model: \"posegraph demo clip\"\n";
+  };
+  const std::string demo = frames(demo_frames());
+  const std::string all = "  pixel_formats: [ \"NV12\", \"YUV420\", \"RGB888\", \"BGR888\" ]\n";
+  const std::string stall = "  stop_after_frames: ";
+  const std::string yaml = "%YAML 1.1\n---\n\"Bars0\":\n" + formats + bars + "\"Demo0\":\n" + formats + demo +
+                           "\"BarsAll0\":\n" + formats + bars + all + "\"DemoAll0\":\n" + formats + demo + all +
+                           "\"BarsRgb0\":\n" + formats + bars + "  pixel_formats: [ \"BGR888\" ]\n" +
+                           "\"Stall0\":\n" + formats + bars + stall + std::to_string(kStallFrames) + "\n" +
+                           "\"StallDemo0\":\n" + formats + frames(short_demo_frames()) + stall + std::to_string(kStallDemoFrames) + "\n";
   fs::create_directories(fs::path(POSEGRAPH_LIBCAMERA_VIRTUAL_YAML).parent_path());
   write_atomically(POSEGRAPH_LIBCAMERA_VIRTUAL_YAML, yaml);
 }
@@ -175,20 +204,15 @@ PipelineOptions daemon_pipeline_options() {
   return po;
 }
 
-// The demo JPEGs decoded by OpenCV (BGR), and a view of one.
+// The demo JPEGs (in name order, as the virtual camera and `posegraph track` read a folder)
+// decoded by OpenCV (BGR), and a view of one.
 std::vector<cv::Mat> demo_images() {
   std::vector<cv::Mat> images;
-  for (const auto& f : demo_files()) images.push_back(cv::imread(f.string(), cv::IMREAD_COLOR));
+  for (const auto& f : hal::list_frame_folder(demo_frames().string()).files)
+    images.push_back(cv::imread(f, cv::IMREAD_COLOR));
   return images;
 }
-FrameView bgr_view(const cv::Mat& m) {
-  FrameView v;
-  v.format = PixelFormat::BGR24;
-  v.width = m.cols, v.height = m.rows;
-  v.planes[0] = m.data;
-  v.strides[0] = static_cast<int>(m.step);
-  return v;
-}
+FrameView bgr_view(const cv::Mat& m) { return posegraph::bgr_view(m.data, m.cols, m.rows, static_cast<int>(m.step)); }
 // The JPEG the virtual camera shows as camera frame k.
 const cv::Mat& image_of_frame(const std::vector<cv::Mat>& images, int k) {
   return images[static_cast<std::size_t>(k / kFrameRepeat) % images.size()];
@@ -205,6 +229,150 @@ std::vector<TrackOutput> track_offline(const Graph& g, int frames) {
     if (pipe.process(bgr_view(image_of_frame(images, k)), o)) outs.push_back(o);
   while (pipe.flush(o)) outs.push_back(o);
   return outs;
+}
+
+// libcamera's name of each of our formats (RGB888 is B,G,R in memory: our BGR24).
+const char* libcamera_name(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::YUV420: return "YUV420";
+    case PixelFormat::NV12: return "NV12";
+    case PixelFormat::BGR24: return "RGB888";
+    case PixelFormat::RGB24: return "BGR888";
+  }
+  return "?";
+}
+
+// The colour bars, left to right, as R, G, B (libcamera's test_pattern_generator.cpp).
+constexpr std::uint8_t kBarColours[8][3] = {{255, 255, 255}, {255, 255, 0}, {0, 255, 255}, {0, 255, 0},
+                                            {255, 0, 255}, {255, 0, 0}, {0, 0, 255}, {0, 0, 0}};
+
+// The column of camera frame `seq` that shows the middle of bar b of 8 across 640 columns: the
+// pattern moves one column to the left per frame, starting with frame 0.
+int bar_middle(int b, std::uint64_t seq) { return static_cast<int>((40 + 80 * b + 640 * 64 - (seq + 1) % 640) % 640); }
+
+// A BT.601 limited-range Y, U or V of an R, G, B colour (libyuv's ARGBToI420 and ARGBToNV12).
+int bt601(const std::uint8_t* rgb, int channel) {
+  const double r = rgb[0], g = rgb[1], b = rgb[2];
+  const double v[3] = {16 + (65.481 * r + 128.553 * g + 24.966 * b) / 255,
+                       128 + (-37.797 * r - 74.203 * g + 112.0 * b) / 255,
+                       128 + (112.0 * r - 93.786 * g - 18.214 * b) / 255};
+  return static_cast<int>(std::lround(v[channel]));
+}
+
+// Checks frame f of the colour bars at the middle of each bar, row 240, in f's format: the
+// R, G, B bytes exactly for the RGB formats; Y, U and V within 3 of BT.601 for YUV (U and V
+// from their planes: YUV420's U plane, then V; NV12's interleaved U, V).
+void expect_colour_bars(const Frame& f) {
+  const FrameView& v = f.view;
+  for (int b = 0; b < 8; ++b) {
+    const int x = bar_middle(b, f.sequence), y = 240;
+    const std::uint8_t* want = kBarColours[b];
+    if (v.format == PixelFormat::BGR24 || v.format == PixelFormat::RGB24) {
+      const std::uint8_t* px = v.planes[0] + y * v.strides[0] + 3 * x;
+      const bool bgr = v.format == PixelFormat::BGR24;
+      EXPECT_EQ(px[bgr ? 2 : 0], want[0]) << "bar " << b << " red, frame " << f.sequence;
+      EXPECT_EQ(px[1], want[1]) << "bar " << b << " green, frame " << f.sequence;
+      EXPECT_EQ(px[bgr ? 0 : 2], want[2]) << "bar " << b << " blue, frame " << f.sequence;
+      continue;
+    }
+    int u = 0, vv = 0;
+    if (v.format == PixelFormat::YUV420) {
+      u = v.planes[1][(y / 2) * v.strides[1] + x / 2];
+      vv = v.planes[2][(y / 2) * v.strides[2] + x / 2];
+    } else {
+      u = v.planes[1][(y / 2) * v.strides[1] + 2 * (x / 2)];
+      vv = v.planes[1][(y / 2) * v.strides[1] + 2 * (x / 2) + 1];
+    }
+    EXPECT_NEAR(v.planes[0][y * v.strides[0] + x], bt601(want, 0), 3) << "bar " << b << " Y, frame " << f.sequence;
+    EXPECT_NEAR(u, bt601(want, 1), 3) << "bar " << b << " U, frame " << f.sequence;
+    EXPECT_NEAR(vv, bt601(want, 2), 3) << "bar " << b << " V, frame " << f.sequence;
+  }
+}
+
+// How live tracking of a demo camera agrees with offline tracking of the same JPEGs.
+struct Agreement {
+  int frames = 0, person_frames = 0, outputs = 0, same = 0;
+  double iou_mean = 0, iou_min = 1, deg_mean = 0, deg_max = 0;
+  std::size_t nodes = 0;
+  std::vector<std::uint32_t> live_nodes;
+};
+
+// Every camera frame of the demo clip (twice) from camera `id`, asked for `format`, through the
+// daemon's FramePipeline, beside offline tracking of the same JPEGs decoded by OpenCV to BGR.
+// The virtual camera decodes JPEG to NV12 (libyuv) and converts from there, so the pixels
+// differ a little from OpenCV's BGR: the silhouettes, the nodes and the joint angles of those
+// nodes are compared and the differences measured.
+void track_beside_offline(const Graph& g, const std::string& id, PixelFormat format, Agreement& a) {
+  const std::vector<cv::Mat> images = demo_images();
+  a.frames = 2 * kDemoFrames * kFrameRepeat;  // the clip twice
+  auto cam = make_libcamera_camera();
+  ASSERT_EQ(cam->start(config(id, format)), CameraStatus::Ok) << cam->message();
+  std::printf("  %s\n", cam->stream_info().text.c_str());
+  ASSERT_EQ(cam->stream_info().format, format) << cam->stream_info().text;
+  FramePipeline live_pipe(g, daemon_pipeline_options()), offline_pipe(g, daemon_pipeline_options());
+  std::vector<TrackOutput> live, offline;
+  TrackOutput o;
+  double iou_sum = 0;
+  for (int k = 0; k < a.frames; ++k) {
+    Frame f;
+    ASSERT_EQ(cam->next_frame(f, 2000ms), CameraStatus::Ok) << cam->message();
+    ASSERT_EQ(f.sequence, static_cast<std::uint64_t>(k));  // every frame, in order
+    ASSERT_EQ(f.view.format, format);
+    if (live_pipe.process(f.view, o)) live.push_back(o);
+    cam->release(f);
+    if (offline_pipe.process(bgr_view(image_of_frame(images, k)), o)) offline.push_back(o);
+    ASSERT_EQ(live_pipe.person(), offline_pipe.person()) << "frame " << k;
+    if (!live_pipe.person()) continue;
+    const auto& ma = live_pipe.silhouette().mask.data;
+    const auto& mb = offline_pipe.silhouette().mask.data;
+    std::size_t both = 0, either = 0;
+    for (std::size_t i = 0; i < ma.size(); ++i) both += ma[i] && mb[i], either += ma[i] || mb[i];
+    const double iou = either ? static_cast<double>(both) / static_cast<double>(either) : 1.0;
+    iou_sum += iou, a.iou_min = std::min(a.iou_min, iou), ++a.person_frames;
+  }
+  while (live_pipe.flush(o)) live.push_back(o);
+  while (offline_pipe.flush(o)) offline.push_back(o);
+  ASSERT_EQ(live.size(), offline.size());
+  std::set<std::uint32_t> nodes;
+  double sum_deg = 0;
+  for (std::size_t i = 0; i < live.size(); ++i) {
+    EXPECT_EQ(live[i].frame, offline[i].frame);
+    nodes.insert(live[i].node);
+    a.live_nodes.push_back(live[i].node);
+    if (live[i].node == offline[i].node) {
+      ++a.same;
+      continue;
+    }
+    // How far apart the two nodes' poses are: the largest joint-angle difference.
+    const auto ca = g.channels(static_cast<int>(live[i].node));
+    const auto cb = g.channels(static_cast<int>(offline[i].node));
+    double d = 0;
+    for (std::size_t c = 0; c < ca.size(); ++c) {
+      double x = std::fabs(static_cast<double>(ca[c]) - static_cast<double>(cb[c]));
+      d = std::max(d, std::min(x, 360.0 - x));
+    }
+    a.deg_max = std::max(a.deg_max, d), sum_deg += d;
+  }
+  a.outputs = static_cast<int>(live.size());
+  a.nodes = nodes.size();
+  a.iou_mean = iou_sum / std::max(1, a.person_frames);
+  const int differ = a.outputs - a.same;
+  a.deg_mean = differ ? sum_deg / differ : 0.0;
+  std::printf("  %s: %d frames, %d with a person: silhouette IoU %s vs BGR mean %.4f, min %.4f\n", id.c_str(),
+              a.frames, a.person_frames, libcamera_name(format), a.iou_mean, a.iou_min);
+  std::printf("  %d outputs: %d (%.1f%%) with the offline node; where they differ (%d) the nodes' largest "
+              "joint-angle difference is mean %.1f, max %.1f deg; %zu distinct nodes\n",
+              a.outputs, a.same, 100.0 * a.same / std::max(1, a.outputs), differ, a.deg_mean, a.deg_max, a.nodes);
+}
+
+// The stated tolerance (measured with NV12: IoU min 0.956, mean 0.963; 87.5% the same node,
+// the others at most 19.7 degrees away): the silhouettes differ only at their edges, and where
+// the nodes differ they are neighbouring poses, never a different posture.
+void expect_within_tolerance(const Agreement& a) {
+  EXPECT_GT(a.nodes, 5u);  // the pose changes
+  EXPECT_GT(a.person_frames, a.frames / 2);
+  EXPECT_GE(a.iou_min, 0.93);
+  EXPECT_LE(a.deg_max, 30.0);
 }
 
 }  // namespace
@@ -243,6 +411,91 @@ TEST(VirtualCamera, ColourBarsArriveAsNv12WhicheverFormatIsPreferred) {
     }
     cam->stop();
     EXPECT_TRUE(cam->stream_info().text.empty());
+  }
+}
+
+// A camera offering all four formats (the test patch): each preference gets its format, with
+// its stride and plane layout, and the colour bars read right in it.
+TEST(VirtualCamera, EachFormatPreferredIsChosenWithItsLayoutAndPixels) {
+  REQUIRE_VIRTUAL_CAMERA();
+  for (PixelFormat pref : {PixelFormat::YUV420, PixelFormat::NV12, PixelFormat::BGR24, PixelFormat::RGB24}) {
+    SCOPED_TRACE(libcamera_name(pref));
+    auto cam = make_libcamera_camera();
+    ASSERT_EQ(cam->start(config("BarsAll0", pref)), CameraStatus::Ok) << cam->message();
+    const StreamInfo info = cam->stream_info();
+    std::printf("  %s\n", info.text.c_str());
+    const bool rgb = pref == PixelFormat::BGR24 || pref == PixelFormat::RGB24;
+    EXPECT_EQ(info.format, pref) << info.text;
+    EXPECT_EQ(info.stride, rgb ? 3 * 640 : 640);
+    const std::string chosen = std::string(libcamera_name(pref)) + " 640x480 stride " + std::to_string(info.stride);
+    EXPECT_NE(info.text.find(chosen), std::string::npos) << info.text;
+    EXPECT_NE(info.text.find(std::string("asked ") + libcamera_name(pref) + ";"), std::string::npos) << info.text;
+    const std::string offers = info.text.substr(info.text.find("offers "));
+    for (const char* name : {"NV12", "YUV420", "RGB888", "BGR888"})
+      EXPECT_NE(offers.find(name), std::string::npos) << info.text;
+    for (int i = 0; i < 6; ++i) {
+      Frame f;
+      ASSERT_EQ(cam->next_frame(f, 2000ms), CameraStatus::Ok) << cam->message();
+      ASSERT_EQ(f.view.format, pref);
+      EXPECT_EQ(f.view.width, 640);
+      EXPECT_EQ(f.view.height, 480);
+      EXPECT_EQ(f.view.strides[0], rgb ? 1920 : 640);
+      if (pref == PixelFormat::YUV420) {
+        EXPECT_EQ(f.view.strides[1], 320);
+        EXPECT_EQ(f.view.strides[2], 320);
+      }
+      if (pref == PixelFormat::NV12) {
+        EXPECT_EQ(f.view.strides[1], 640);
+      }
+      expect_colour_bars(f);
+      cam->release(f);
+    }
+  }
+}
+
+// Asked for YUV420, a camera offering only BGR888 gives BGR888 (our RGB24), right in colour.
+TEST(VirtualCamera, AnRgbOnlyCameraGivesRgbWhenYuvIsPreferred) {
+  REQUIRE_VIRTUAL_CAMERA();
+  auto cam = make_libcamera_camera();
+  ASSERT_EQ(cam->start(config("BarsRgb0", PixelFormat::YUV420)), CameraStatus::Ok) << cam->message();
+  const StreamInfo info = cam->stream_info();
+  std::printf("  %s\n", info.text.c_str());
+  EXPECT_EQ(info.format, PixelFormat::RGB24) << info.text;
+  EXPECT_NE(info.text.find("BGR888 640x480 stride 1920"), std::string::npos) << info.text;
+  EXPECT_NE(info.text.find("(asked YUV420; offers BGR888)"), std::string::npos) << info.text;
+  Frame f;
+  ASSERT_EQ(cam->next_frame(f, 2000ms), CameraStatus::Ok) << cam->message();
+  EXPECT_EQ(f.view.format, PixelFormat::RGB24);
+  expect_colour_bars(f);
+  cam->release(f);
+}
+
+// A camera that stops delivering (the test patch's stop_after_frames): after its frames,
+// next_frame() times out, again and again; stop() with requests still in the camera cancels
+// them, and a restart delivers again. Three rounds leave fds and mappings as after the first.
+TEST(VirtualCamera, ACameraThatStopsDeliveringTimesOutAndRestarts) {
+  REQUIRE_VIRTUAL_CAMERA();
+  auto cam = make_libcamera_camera();
+  Held first{};
+  for (int round = 0; round < 3; ++round) {
+    ASSERT_EQ(cam->start(config("Stall0")), CameraStatus::Ok) << cam->message();
+    int got = 0;
+    Frame f;
+    CameraStatus st;
+    while ((st = cam->next_frame(f, 500ms)) == CameraStatus::Ok && got <= kStallFrames) {
+      EXPECT_EQ(f.sequence, static_cast<std::uint64_t>(got));
+      ++got;
+      cam->release(f);
+    }
+    EXPECT_EQ(got, kStallFrames) << "round " << round;
+    EXPECT_EQ(st, CameraStatus::Timeout) << camera_status_name(st) << ": " << cam->message();
+    EXPECT_NE(cam->message().find("camera Stall0: no frame within 500 ms"), std::string::npos) << cam->message();
+    EXPECT_EQ(cam->next_frame(f, 100ms), CameraStatus::Timeout) << cam->message();  // stays stalled
+    cam->stop();
+    const Held h = held();
+    if (round == 0) first = h;
+    EXPECT_EQ(h.fds, first.fds) << "round " << round;
+    EXPECT_EQ(h.mappings, first.mappings) << "round " << round;
   }
 }
 
@@ -361,75 +614,39 @@ TEST(VirtualCamera, FiftyRestartsAfterFailuresLeakNoFdsOrMappings) {
 }
 
 // Every camera frame of the demo clip through the daemon's FramePipeline, beside offline
-// tracking of the same JPEGs decoded by OpenCV to BGR. The virtual camera decodes JPEG straight
-// to NV12 (libyuv), so the pixels differ a little from OpenCV's BGR: the silhouettes, the nodes
-// and the joint angles of those nodes are compared and the differences measured.
+// tracking of the same JPEGs decoded by OpenCV to BGR (track_beside_offline): in NV12, the
+// format the stock virtual camera offers, and in YUV420 from a camera offering all four.
+// YUV420 carries the same samples as NV12 (only the chroma layout differs), so it tracks
+// exactly as NV12 does.
 TEST(VirtualCamera, DemoFramesTrackLikeOfflineTrackingOfTheJpegs) {
   REQUIRE_VIRTUAL_CAMERA();
   auto g = Graph::load(graph_path().string());
   ASSERT_TRUE(g.ok()) << g.error();
-  const std::vector<cv::Mat> images = demo_images();
-  const int frames = 2 * kDemoFrames * kFrameRepeat;  // the clip twice
-  auto cam = make_libcamera_camera();
-  ASSERT_EQ(cam->start(config("Demo0")), CameraStatus::Ok) << cam->message();
-  FramePipeline live_pipe(*g, daemon_pipeline_options()), offline_pipe(*g, daemon_pipeline_options());
-  std::vector<TrackOutput> live, offline;
-  TrackOutput o;
-  double iou_sum = 0, iou_min = 1;
-  int person_frames = 0;
-  for (int k = 0; k < frames; ++k) {
-    Frame f;
-    ASSERT_EQ(cam->next_frame(f, 2000ms), CameraStatus::Ok) << cam->message();
-    ASSERT_EQ(f.sequence, static_cast<std::uint64_t>(k));  // every frame, in order
-    if (live_pipe.process(f.view, o)) live.push_back(o);
-    cam->release(f);
-    if (offline_pipe.process(bgr_view(image_of_frame(images, k)), o)) offline.push_back(o);
-    ASSERT_EQ(live_pipe.person(), offline_pipe.person()) << "frame " << k;
-    if (!live_pipe.person()) continue;
-    const auto& a = live_pipe.silhouette().mask.data;
-    const auto& b = offline_pipe.silhouette().mask.data;
-    std::size_t both = 0, either = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) both += a[i] && b[i], either += a[i] || b[i];
-    const double iou = either ? static_cast<double>(both) / static_cast<double>(either) : 1.0;
-    iou_sum += iou, iou_min = std::min(iou_min, iou), ++person_frames;
+  Agreement nv12, yuv420;
+  track_beside_offline(*g, "Demo0", PixelFormat::NV12, nv12);
+  if (HasFatalFailure()) return;
+  expect_within_tolerance(nv12);
+  track_beside_offline(*g, "DemoAll0", PixelFormat::YUV420, yuv420);
+  if (HasFatalFailure()) return;
+  expect_within_tolerance(yuv420);
+  EXPECT_EQ(yuv420.live_nodes, nv12.live_nodes);
+  EXPECT_EQ(yuv420.iou_min, nv12.iou_min);
+  EXPECT_EQ(yuv420.iou_mean, nv12.iou_mean);
+}
+
+// The RGB formats, converted from the NV12 samples by the virtual camera (libyuv, full-range
+// BT.601 as JPEG has it), hold the same tolerance.
+TEST(VirtualCamera, DemoFramesInRgb888AndBgr888TrackLikeOfflineTracking) {
+  REQUIRE_VIRTUAL_CAMERA();
+  auto g = Graph::load(graph_path().string());
+  ASSERT_TRUE(g.ok()) << g.error();
+  for (PixelFormat f : {PixelFormat::BGR24, PixelFormat::RGB24}) {
+    SCOPED_TRACE(libcamera_name(f));
+    Agreement a;
+    track_beside_offline(*g, "DemoAll0", f, a);
+    if (HasFatalFailure()) return;
+    expect_within_tolerance(a);
   }
-  while (live_pipe.flush(o)) live.push_back(o);
-  while (offline_pipe.flush(o)) offline.push_back(o);
-  ASSERT_EQ(live.size(), offline.size());
-  int same = 0;
-  double worst_deg = 0, sum_deg = 0;
-  std::set<std::uint32_t> nodes;
-  for (std::size_t i = 0; i < live.size(); ++i) {
-    EXPECT_EQ(live[i].frame, offline[i].frame);
-    nodes.insert(live[i].node);
-    if (live[i].node == offline[i].node) {
-      ++same;
-      continue;
-    }
-    // How far apart the two nodes' poses are: the largest joint-angle difference.
-    const auto ca = g->channels(static_cast<int>(live[i].node));
-    const auto cb = g->channels(static_cast<int>(offline[i].node));
-    double d = 0;
-    for (std::size_t c = 0; c < ca.size(); ++c) {
-      double x = std::fabs(static_cast<double>(ca[c]) - static_cast<double>(cb[c]));
-      d = std::max(d, std::min(x, 360.0 - x));
-    }
-    worst_deg = std::max(worst_deg, d), sum_deg += d;
-  }
-  const int differ = static_cast<int>(live.size()) - same;
-  std::printf("  %d frames, %d with a person: silhouette IoU NV12 vs BGR mean %.4f, min %.4f\n", frames, person_frames,
-              iou_sum / std::max(1, person_frames), iou_min);
-  std::printf("  %zu outputs: %d (%.1f%%) with the offline node; where they differ (%d) the nodes' largest "
-              "joint-angle difference is mean %.1f, max %.1f deg; %zu distinct nodes\n",
-              live.size(), same, 100.0 * same / static_cast<double>(live.size()), differ,
-              differ ? sum_deg / differ : 0.0, worst_deg, nodes.size());
-  EXPECT_GT(nodes.size(), 5u);  // the pose changes
-  EXPECT_GT(person_frames, frames / 2);
-  // The stated tolerance (measured here: IoU min 0.956, mean 0.963; 87.5% the same node, the
-  // others at most 19.7 degrees away): the silhouettes differ only at their edges, and where
-  // the nodes differ they are neighbouring poses, never a different posture.
-  EXPECT_GE(iou_min, 0.93);
-  EXPECT_LE(worst_deg, 30.0);
 }
 
 namespace {
@@ -460,31 +677,9 @@ bool read_block(int port, std::uint16_t* regs, int n) {
 pid_t spawn_daemon(const std::vector<std::string>& args, const fs::path& log, const fs::path& notify = {}) {
   std::vector<std::string> words{POSEGRAPHD_PATH};
   words.insert(words.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    if (!notify.empty()) setenv("NOTIFY_SOCKET", notify.c_str(), 1);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int wait_exit(pid_t pid, int ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  int st = 0;
-  while (std::chrono::steady_clock::now() < end) {
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(5ms);
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
+  std::vector<std::pair<std::string, std::string>> env;
+  if (!notify.empty()) env.emplace_back("NOTIFY_SOCKET", notify.string());
+  return test::spawn(words, log, env);
 }
 
 // A bound unix datagram socket standing in for systemd's notify socket.
@@ -538,7 +733,7 @@ TEST(PosegraphdLibcamera, TracksTheVirtualDemoCamera) {
   // --check-config opens the camera and shows what it negotiates.
   const fs::path check_log = dir / "check.log";
   const pid_t check = spawn_daemon({"--check-config", cfg.string()}, check_log);
-  EXPECT_EQ(wait_exit(check, 20000), 0) << slurp(check_log);
+  EXPECT_EQ(test::wait_exit(check, 20000, test::OnTimeout::Kill), 0) << slurp(check_log);
   EXPECT_NE(slurp(check_log).find("camera: camera Demo0: NV12 640x480 stride 640, 30 fps"), std::string::npos)
       << slurp(check_log);
 
@@ -586,13 +781,59 @@ TEST(PosegraphdLibcamera, TracksTheVirtualDemoCamera) {
   EXPECT_GT(tracked_fps, 0.0);
   EXPECT_GE(camera_fps, tracked_fps);
   kill(pid, SIGTERM);
-  EXPECT_EQ(wait_exit(pid, 5000), 0) << slurp(log);
+  EXPECT_EQ(test::wait_exit(pid, 5000, test::OnTimeout::Kill), 0) << slurp(log);
   // The negotiated stream, logged once at start.
   const std::string text = slurp(log);
   const std::string line = "negotiated camera Demo0: NV12 640x480 stride 640, 30 fps (asked YUV420; offers NV12)";
   const auto first = text.find(line);
   EXPECT_NE(first, std::string::npos) << text;
   EXPECT_EQ(text.find(line, first + 1), std::string::npos) << text;
+}
+
+// posegraphd on a camera that stops delivering (StallDemo0: the first 8 demo JPEGs, and the test
+// patch's stop_after_frames): it tracks, then the stall timeout (camera.timeout_ms) turns into a
+// camera_timeout fault over Modbus (FAULT and STALE set, READY and TRACKING clear, error
+// register 2) and the journal, and SIGTERM still exits 0 with requests stuck in the camera.
+TEST(PosegraphdLibcamera, ACameraThatStopsDeliveringIsACameraTimeoutFault) {
+  REQUIRE_VIRTUAL_CAMERA();
+  const fs::path dir = graph_path().parent_path();
+  const int port = free_port();
+  const fs::path cfg = dir / "stall.toml";
+  std::ofstream(cfg) << "[graph]\npath = \"" << graph_path().string()
+                     << "\"\n[camera]\nbackend = \"libcamera\"\nid = \"StallDemo0\"\nwidth = 640\nheight = 480\n"
+                        "timeout_ms = 500\n[modbus]\nbind = \"127.0.0.1\"\nport = "
+                     << port << "\n";
+  const fs::path log = dir / "stall.log";
+  const pid_t pid = spawn_daemon({"--config", cfg.string()}, log);
+  std::uint16_t regs[16] = {};
+  auto sequence = [&] { return (std::uint32_t{regs[daemon::reg::kSequence]} << 16) | regs[daemon::reg::kSequence + 1]; };
+  EXPECT_TRUE(eventually([&] { return read_block(port, regs, 16) && sequence() > 0; })) << slurp(log);
+  const std::uint16_t timeout = static_cast<std::uint16_t>(daemon::ErrorCode::CameraTimeout);
+  EXPECT_TRUE(eventually([&] {
+    return read_block(port, regs, 16) && regs[daemon::reg::kError] == timeout;
+  })) << "error register " << regs[daemon::reg::kError] << "\n" << slurp(log);
+  // The pose goes stale a moment later: the capture thread measures the stall from the last
+  // frame it got, the vision loop from the last frame it processed (up to a queue's delay on).
+  EXPECT_TRUE(eventually([&] {
+    return read_block(port, regs, 16) && (regs[daemon::reg::kStatus] & daemon::kStatusStale);
+  }, 2000)) << "status " << regs[daemon::reg::kStatus];
+  const std::uint16_t status = regs[daemon::reg::kStatus];
+  std::printf("  stalled after %u frames processed: status 0x%04x, error %u\n", sequence(), status,
+              regs[daemon::reg::kError]);
+  EXPECT_TRUE(status & daemon::kStatusFault) << status;
+  EXPECT_TRUE(status & daemon::kStatusStale) << status;
+  EXPECT_FALSE(status & daemon::kStatusReady) << status;
+  EXPECT_FALSE(status & daemon::kStatusTracking) << status;
+  EXPECT_LE(sequence(), static_cast<std::uint32_t>(kStallDemoFrames));
+  const std::uint32_t stalled_at = sequence();
+  std::this_thread::sleep_for(700ms);  // nothing more arrives
+  ASSERT_TRUE(read_block(port, regs, 16));
+  EXPECT_EQ(sequence(), stalled_at);
+  EXPECT_EQ(regs[daemon::reg::kError], timeout);
+  kill(pid, SIGTERM);
+  EXPECT_EQ(test::wait_exit(pid, 5000, test::OnTimeout::Kill), 0) << slurp(log);
+  const std::string text = slurp(log);
+  EXPECT_NE(text.find("camera_timeout: no frame for"), std::string::npos) << text;
 }
 
 // Runs the tests with the shim preloaded (re-executing this program once if it is not).
