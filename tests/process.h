@@ -3,7 +3,6 @@
 // in a file, and wait for it to exit with an explicit policy for when it does not.
 #include <fcntl.h>
 #include <signal.h>
-#include <stdlib.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,21 +16,31 @@
 namespace posegraph::test {
 
 // Runs words[0] (a path) with the arguments words[1..], stdout and stderr to `output`
-// (truncated), and `env` (name, value) added to the environment. The argument vector is built
-// before fork(); the child only redirects, sets the environment and execs (exit 127 if that fails).
+// (truncated), and `env` (name, value) set in its environment. Everything is built before
+// fork(): the child only opens, redirects and execs (exit 127 if that fails), as a child of a
+// process with threads must.
 inline pid_t spawn(const std::vector<std::string>& words, const std::filesystem::path& output,
                    const std::vector<std::pair<std::string, std::string>>& env = {}) {
-  std::vector<std::string> w = words;
-  std::vector<char*> argv;
+  std::vector<std::string> w = words, e;
+  for (char** v = environ; *v; ++v) {
+    const std::string var = *v;
+    bool replaced = false;
+    for (const auto& kv : env) replaced = replaced || var.rfind(kv.first + "=", 0) == 0;
+    if (!replaced) e.push_back(var);
+  }
+  for (const auto& [name, value] : env) e.push_back(name + "=" + value);
+  std::vector<char*> argv, envp;
   for (auto& s : w) argv.push_back(s.data());
+  for (auto& s : e) envp.push_back(s.data());
   argv.push_back(nullptr);
+  envp.push_back(nullptr);
+  const std::string out = output.string();
   const pid_t pid = fork();
   if (pid == 0) {
-    const int fd = ::open(output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
-    for (const auto& [name, value] : env) setenv(name.c_str(), value.c_str(), 1);
-    execv(argv[0], argv.data());
+    execve(argv[0], argv.data(), envp.data());
     _exit(127);
   }
   return pid;
