@@ -51,12 +51,7 @@ class FrameSource {
 
 // A BGR24 view of a continuous 8-bit 3-channel image.
 inline FrameView bgr_view(const cv::Mat& m) {
-  FrameView v;
-  v.format = PixelFormat::BGR24;
-  v.width = m.cols, v.height = m.rows;
-  v.planes[0] = m.data;
-  v.strides[0] = static_cast<int>(m.step);
-  return v;
+  return posegraph::bgr_view(m.data, m.cols, m.rows, static_cast<int>(m.step));
 }
 
 }  // namespace posegraph::cli

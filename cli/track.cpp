@@ -149,9 +149,8 @@ int run_track(const TrackArgs& a) {
       sized = frame;
     }
     if (!sized.isContinuous()) sized = sized.clone();
-    const FrameView v = bgr_view(sized);
     TrackOutput o;
-    const bool got = pipe.process(v, o);
+    const bool got = pipe.process(bgr_view(sized), o);
     if (!a.preview.empty()) {
       const std::size_t k = static_cast<std::size_t>(index % (lag + 1));
       ring_in[k] = sized.clone();
