@@ -149,6 +149,12 @@ int main(int argc, char** argv) {
   }
   stop = true;
   for (auto& t : threads) t.join();
+  long dropped = -1;  // registers 11..12: frames dropped by the capture queue
+  if (modbus_t* c = connect(port)) {
+    std::uint16_t r[13];
+    if (modbus_read_input_registers(c, 0, 13, r) == 13) dropped = (long{r[11]} << 16) | r[12];
+    close_client(c);
+  }
   kill(pid, SIGTERM);
   int st = 0;
   waitpid(pid, &st, 0);
@@ -176,7 +182,8 @@ int main(int argc, char** argv) {
   std::printf("soak: threads    warm-up %d  end %d  max %d\n", w.threads, e.threads, th_max);
   std::printf("soak: modbus     %ld polls by 16 clients (%ld errors), %ld reconnect-and-read cycles (%ld errors)\n",
               polls.load(), poll_errors.load(), reconnects.load(), reconnect_errors.load());
+  std::printf("soak: frames dropped by the capture queue %ld (registers 11..12; -1: not read)\n", dropped);
   std::printf("soak: posegraphd exit status %d\n", WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st));
   const bool grew = fd_max > w.fds + 1 || th_max > w.threads;
-  return grew || poll_errors > 0 || reconnect_errors > 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0 ? 1 : 0;
+  return grew || dropped != 0 || poll_errors > 0 || reconnect_errors > 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0 ? 1 : 0;
 }

@@ -148,6 +148,49 @@ TEST(FileCamera, LoopRestartsAtTheFirstFrame) {
   }
 }
 
+TEST(FileCamera, LoopReplaysTheFramesKeptFromTheFirstPass) {
+  TempDir dir;
+  write_frames(dir.path, 3, 32, 24);
+  FileCamera cam({.path = dir.path.string(), .realtime = false, .loop = true});
+  ASSERT_EQ(cam.start(config(64, 48)), CameraStatus::Ok) << cam.message();
+  for (int i = 0; i < 3; ++i) {
+    Frame f;
+    ASSERT_EQ(cam.next_frame(f, 100ms), CameraStatus::Ok) << cam.message();
+    cam.release(f);
+  }
+  // The first pass decoded every file: later passes no longer read the folder.
+  for (int i = 0; i < 3; ++i) fs::remove(dir.path / ("frame_0000" + std::to_string(i) + ".png"));
+  for (int i = 3; i < 10; ++i) {
+    Frame f;
+    ASSERT_EQ(cam.next_frame(f, 100ms), CameraStatus::Ok) << cam.message();
+    EXPECT_EQ(f.sequence, static_cast<std::uint64_t>(i));
+    EXPECT_EQ(f.view.width, 64);
+    EXPECT_EQ(frame_index(f, 3), i % 3) << "frame " << i;
+    EXPECT_EQ(pixel(f, 63, 47), colour(i % 3));  // kept at the configured size
+    cam.release(f);
+  }
+  // A restart forgets them and lists the folder again, which no longer holds a frame.
+  EXPECT_EQ(cam.start(config(64, 48)), CameraStatus::NoCamera);
+}
+
+TEST(FileCamera, LoopWithABrokenFrameReportsItOnEveryPass) {
+  TempDir dir;
+  write_frames(dir.path, 3, 16, 16);
+  std::ofstream(dir.path / "frame_00001.png", std::ios::trunc) << "this is not a PNG";
+  FileCamera cam({.path = dir.path.string(), .realtime = false, .loop = true});
+  ASSERT_EQ(cam.start(config(16, 16)), CameraStatus::Ok);
+  for (int pass = 0; pass < 3; ++pass) {
+    Frame f;
+    ASSERT_EQ(cam.next_frame(f, 10ms), CameraStatus::Ok) << "pass " << pass;
+    EXPECT_EQ(frame_index(f, 3), 0);
+    cam.release(f);
+    EXPECT_EQ(cam.next_frame(f, 10ms), CameraStatus::BadFrame) << "pass " << pass;
+    ASSERT_EQ(cam.next_frame(f, 10ms), CameraStatus::Ok) << "pass " << pass;
+    EXPECT_EQ(frame_index(f, 3), 2);
+    cam.release(f);
+  }
+}
+
 TEST(FileCamera, PathFromCameraConfigIdWhenOptionsHaveNone) {
   TempDir dir;
   write_frames(dir.path, 2, 16, 16);

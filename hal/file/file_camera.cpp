@@ -29,6 +29,10 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kSlots = 2;
+// A looping folder whose frames, at the configured size, fit in this many bytes is decoded
+// once: from the second pass on each frame is a copy of the kept image, so a replay runs at the
+// daemon's pace rather than the decoder's (PNG decoding is ~100 fps; a copy takes ~0.1 ms).
+constexpr std::size_t kLoopCacheBytes = std::size_t{64} << 20;
 
 // Reads a whole file into `buf` (reusing its capacity). 0 or an errno value.
 int read_file(const char* path, std::vector<std::uint8_t>& buf) {
@@ -72,6 +76,11 @@ struct FileCamera::Impl {
 
   std::vector<std::uint8_t> file_bytes;
   cv::Mat decoded;
+  // Loop cache (kLoopCacheBytes): cache[i] is files[i] fitted to the configured size, filled on
+  // the first pass; used once every file decoded (cached == files.size()).
+  bool use_cache = false;
+  std::vector<cv::Mat> cache;
+  std::size_t cached = 0;
   std::array<cv::Mat, kSlots> slots;
   int pending = -1;  // slot decoded but not yet handed out (capture thread only)
   double fps = 30.0;
@@ -90,6 +99,11 @@ struct FileCamera::Impl {
   CameraStatus decode_folder(cv::Mat& dst);
   CameraStatus decode_video(cv::Mat& dst);
   void fit(cv::Mat& dst) const;
+  void drop_cache() {
+    use_cache = false;
+    cache.clear();
+    cache.shrink_to_fit();
+  }
   bool wait_until_due(std::chrono::milliseconds timeout);
 };
 
@@ -142,6 +156,10 @@ CameraStatus FileCamera::Impl::open(const CameraConfig& c) {
   }
   file_bytes.reserve(static_cast<std::size_t>(std::min<std::uintmax_t>(largest, 64u << 20)));
   for (auto& s : slots) s.create(cfg.height, cfg.width, CV_8UC3);
+  const std::size_t frame_bytes = static_cast<std::size_t>(cfg.width) * static_cast<std::size_t>(cfg.height) * 3;
+  use_cache = !is_video && opts.loop && !files.empty() && files.size() <= kLoopCacheBytes / frame_bytes;
+  cache.assign(use_cache ? files.size() : 0, cv::Mat());
+  cached = 0;
   period_ns = static_cast<std::uint64_t>(std::llround(1e9 / fps));
   next_due_ns = clock->now_ns();
   sequence = 0;
@@ -168,10 +186,16 @@ CameraStatus FileCamera::Impl::decode_folder(cv::Mat& dst) {
     }
     next_file = 0;
   }
+  if (use_cache && cached == files.size()) {  // every frame decoded once: replay the kept ones
+    cache[next_file++].copyTo(dst);
+    return CameraStatus::Ok;
+  }
+  const std::size_t index = next_file;
   const std::string& name = files[next_file++];
   const int err = read_file(name.c_str(), file_bytes);
   if (err != 0) {
     message.set("file camera: %s: %s", name.c_str(), std::strerror(err));
+    drop_cache();
     return CameraStatus::BadFrame;
   }
   // Not imdecode(..., &decoded): when no decoder accepts the header it leaves `decoded` as it
@@ -185,9 +209,14 @@ CameraStatus FileCamera::Impl::decode_folder(cv::Mat& dst) {
   }
   if (decoded.empty()) {
     message.set("file camera: %s: cannot decode the image", name.c_str());
+    drop_cache();  // a broken file is reported (and skipped) on every pass
     return CameraStatus::BadFrame;
   }
   fit(dst);
+  if (use_cache && cache[index].empty()) {
+    dst.copyTo(cache[index]);
+    ++cached;
+  }
   return CameraStatus::Ok;
 }
 
@@ -263,6 +292,7 @@ void FileCamera::stop() {
   d.running = false;
   d.pending = -1;
   if (d.video.isOpened()) d.video.release();
+  d.drop_cache();
   std::lock_guard lock(d.mu);
   d.held.fill(false);
   ++d.generation;  // frames still out are stale now
