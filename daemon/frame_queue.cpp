@@ -16,7 +16,7 @@ FrameQueue::FrameQueue(int depth, int width, int height, const hal::Clock* clock
       fifo_(static_cast<std::size_t>(depth)),
       clock_(clock ? *clock : kSystemClock),
       capacity_(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3) {
-  for (QueuedFrame& s : slots_) s.data.resize(capacity_);
+  for (QueuedFrame& s : slots_) s.data = std::make_unique_for_overwrite<std::uint8_t[]>(capacity_);
 }
 
 namespace {
@@ -59,7 +59,7 @@ bool FrameQueue::push(const hal::Frame& f, bool lossless, const std::atomic<bool
   q.view = FrameView{};
   q.view.format = v.format;
   q.view.width = w, q.view.height = h;
-  std::uint8_t* p = q.data.data();
+  std::uint8_t* p = q.data.get();
   const int cw = (w + 1) / 2, ch = (h + 1) / 2;
   switch (v.format) {
     case PixelFormat::BGR24:

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <vector>
 
@@ -19,7 +20,9 @@ struct QueuedFrame {
   FrameView view;  // points into data
   std::uint64_t timestamp_ns = 0;
   std::uint64_t sequence = 0;
-  std::vector<std::uint8_t> data;
+  // width x height x 3 bytes, not initialised: pages a frame never reaches (a YUV420 frame
+  // fills half) are never touched and so never resident.
+  std::unique_ptr<std::uint8_t[]> data;
 };
 
 class FrameQueue {
