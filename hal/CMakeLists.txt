@@ -8,14 +8,16 @@ set_target_properties(posegraph_log PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # libcamera and libgpiod are optional: without them make_libcamera_camera()/make_gpiod_gpio()
 # build as stubs that report "built without ..." (libcamera_supported()/gpiod_supported()).
 # So is OpenCV in a cross build (the file camera, below).
-add_library(posegraph_hal STATIC
-  hal.cpp
-  clock.cpp
-  system/system_clock.cpp
-)
+# The clock role and the system clock: their own library, shared with the file camera module.
+add_library(posegraph_clock STATIC clock.cpp system/system_clock.cpp)
+target_include_directories(posegraph_clock PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(posegraph_clock PUBLIC Threads::Threads PRIVATE posegraph_flags)
+set_target_properties(posegraph_clock PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(posegraph_hal STATIC hal.cpp)
 target_include_directories(posegraph_hal PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_hal
-  PUBLIC posegraph_core posegraph_log Threads::Threads
+  PUBLIC posegraph_core posegraph_log posegraph_clock Threads::Threads
   PRIVATE posegraph_flags)
 set_target_properties(posegraph_hal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -26,12 +28,18 @@ target_link_libraries(posegraph_frame_folder PRIVATE posegraph_flags)
 set_target_properties(posegraph_frame_folder PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(posegraph_hal PRIVATE posegraph_frame_folder)
 
-# The file camera decodes with OpenCV; a cross build without OpenCV gets a stub FileCamera
-# whose start() reports NoCamera, "posegraphd was built without OpenCV".
+# The file camera decodes with OpenCV, whose imgcodecs/videoio map ~250 shared libraries
+# (~60 MB resident): so it is not in posegraph_hal but its own library, which posegraphd uses
+# as a module loaded only for backend = "file" (daemon/CMakeLists.txt) and the tests link.
+# A cross build without OpenCV gets a stub FileCamera in posegraph_hal whose start() reports
+# NoCamera, "posegraphd was built without OpenCV".
 if(POSEGRAPH_HAVE_OPENCV)
-  target_sources(posegraph_hal PRIVATE file/file_camera.cpp)
-  target_link_libraries(posegraph_hal
-    PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+  add_library(posegraph_file_camera STATIC file/file_camera.cpp)
+  target_include_directories(posegraph_file_camera PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(posegraph_file_camera
+    PUBLIC posegraph_core posegraph_clock
+    PRIVATE posegraph_flags posegraph_frame_folder opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+  set_target_properties(posegraph_file_camera PROPERTIES POSITION_INDEPENDENT_CODE ON)
 else()
   message(STATUS "posegraph_hal: OpenCV not found, the file camera backend is a stub")
   target_sources(posegraph_hal PRIVATE file/file_camera_stub.cpp)

@@ -22,6 +22,12 @@ in_root apt-get install -y -qq --no-install-recommends /tmp/posegraph.deb >/dev/
 in_root getent passwd posegraph
 in_root /usr/sbin/posegraphd --check-config /etc/posegraph/posegraphd.toml
 test -f "$root/usr/lib/systemd/system/posegraphd.service"
+# The file camera (OpenCV) is a module posegraphd loads only for backend = "file": installed
+# in libdir/posegraph, its libraries pulled in by the package's dependencies, and found.
+ls "$root"/usr/lib/*/posegraph/posegraph_file_camera.so
+printf '[graph]\npath = "/usr/share/posegraph/default.pgraph"\n[camera]\nbackend = "file"\nfile = "/nonexistent/frames"\n' \
+  >"$root/tmp/file.toml"
+in_root /usr/sbin/posegraphd --check-config /tmp/file.toml | grep 'file camera: /nonexistent/frames: No such file'
 in_root /usr/bin/posegraph info /usr/share/posegraph/default.pgraph | head -n 2
 # An integrator's edit survives reinstalling (conffile).
 sed -i 's/^lag = 6$/lag = 4/' "$root/etc/posegraph/posegraphd.toml"

@@ -22,9 +22,19 @@ posegraph_add_test(test_tracker test_tracker.cpp LABELS integration)
 posegraph_add_test(test_cmu test_cmu.cpp LABELS integration mocap)
 posegraph_add_test(test_registers test_registers.cpp LIBS posegraph_modbus)
 posegraph_add_test(test_modbus test_modbus.cpp LIBS posegraph_modbus PkgConfig::MODBUS Threads::Threads)
-posegraph_add_test(test_hal_camera test_hal_camera.cpp LIBS posegraph_hal_mock ${OpenCV_LIBS})
+posegraph_add_test(test_hal_camera test_hal_camera.cpp LIBS posegraph_hal_mock ${OpenCV_LIBS}
+  $<$<BOOL:${POSEGRAPH_HAVE_OPENCV}>:posegraph_file_camera>)
 # Without OpenCV (a cross build) the file camera tests become a test of its stub.
 target_compile_definitions(test_hal_camera PRIVATE POSEGRAPH_HAVE_OPENCV=$<BOOL:${POSEGRAPH_HAVE_OPENCV}>)
+# The file camera module (daemon/backends.cpp): natively and with OpenCV only.
+if(POSEGRAPH_HAVE_OPENCV AND NOT CMAKE_CROSSCOMPILING)
+  posegraph_add_test(test_backends test_backends.cpp LIBS posegraph_daemon)
+  target_compile_definitions(test_backends PRIVATE POSEGRAPHD_PATH="$<TARGET_FILE:posegraphd>"
+    POSEGRAPH_DEFAULT_GRAPH="${PROJECT_BINARY_DIR}/systemd/default.pgraph"
+    POSEGRAPH_FILE_CAMERA_MODULE_PATH="$<TARGET_FILE:posegraph_file_camera_module>"
+    POSEGRAPH_FILE_CAMERA_MODULE_DIR="${POSEGRAPH_FILE_CAMERA_MODULE_DIR}")
+  add_dependencies(test_backends posegraphd posegraph_file_camera_module default_graph)
+endif()
 posegraph_add_test(test_frame_folder test_frame_folder.cpp LIBS posegraph_frame_folder)
 posegraph_add_test(test_hal_gpio test_hal_gpio.cpp LIBS posegraph_hal_mock)
 posegraph_add_test(test_clock test_clock.cpp LIBS posegraph_hal_mock Threads::Threads)

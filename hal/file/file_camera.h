@@ -3,6 +3,8 @@
 // frames in file-name order (zero-pad the numbers), so the whole daemon runs on a PC. Frames
 // are BGR24 at the configured size (resized when the recording differs), decoded into two
 // buffers allocated by start(): the caller may hold one frame while the next one decodes.
+// A looping folder whose frames fit in 64 MiB at the configured size is decoded once: later
+// passes copy the kept images (files changed meanwhile are not reread until start()).
 //
 // Pacing (realtime): frame k is due at start + k / fps on the clock and is stamped with that
 // time (a frame the caller fetches more than one period late is stamped "now" and the schedule
@@ -56,5 +58,13 @@ class FileCamera final : public Camera {
   bool lossless_;
   std::unique_ptr<Impl> impl_;
 };
+
+// posegraphd does not link the file camera (and so OpenCV): it loads it as a module,
+// posegraph_file_camera.so in the package's libdir, only when [camera] backend = "file"
+// (daemon/backends.cpp). The module's one entry point makes a FileCamera, or nullptr when
+// `abi`/`options_size` are not the module's (a module from another build).
+inline constexpr int kFileCameraModuleAbi = 1;
+inline constexpr const char* kFileCameraModuleEntry = "posegraph_file_camera_create";
+using FileCameraCreate = Camera* (*)(const FileCameraOptions* opts, int abi, std::size_t options_size) noexcept;
 
 }  // namespace posegraph::hal
