@@ -6,6 +6,8 @@
 # whose camera is unplugged), and file replaying FRAMES (default: the golden session's 24
 # frames) at 30 fps, in a loop (file-loop: the frames kept decoded after the first pass) and once
 # (file-once: measured while it plays, before the end). No Modbus client, GPIO "none".
+# EMULATOR="qemu-aarch64 -L /" runs a cross-built posegraphd: the figures are then qemu's, and
+# include the emulator (measure an idle program under it as a baseline).
 set -euo pipefail
 daemon=$1
 graph=$(realpath "$2")
@@ -17,7 +19,8 @@ measure() {
   local name=$1 camera=$2 port=$((20000 + RANDOM % 20000))
   printf '[graph]\npath = "%s"\n[camera]\n%b\n[modbus]\nbind = "127.0.0.1"\nport = %d\n[gpio]\nbackend = "none"\n[log]\nlevel = "warn"\n' \
     "$graph" "$camera" "$port" >"$tmp/$name.toml"
-  "$daemon" --config "$tmp/$name.toml" 2>"$tmp/$name.log" &
+  # shellcheck disable=SC2086  # EMULATOR is words
+  ${EMULATOR:-} "$daemon" --config "$tmp/$name.toml" 2>"$tmp/$name.log" &
   local pid=$!
   sleep "${SETTLE:-3}"
   if ! kill -0 "$pid" 2>/dev/null; then

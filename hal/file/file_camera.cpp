@@ -32,7 +32,7 @@ constexpr int kSlots = 2;
 // A looping folder whose frames, at the configured size, fit in this many bytes is decoded
 // once: from the second pass on each frame is a copy of the kept image, so a replay runs at the
 // daemon's pace rather than the decoder's (PNG decoding is ~100 fps; a copy takes ~0.1 ms).
-constexpr std::size_t kLoopCacheBytes = std::size_t{64} << 20;
+constexpr std::size_t kLoopCacheBytes = std::size_t{32} << 20;
 
 // Reads a whole file into `buf` (reusing its capacity). 0 or an errno value.
 int read_file(const char* path, std::vector<std::uint8_t>& buf) {

@@ -3,7 +3,7 @@
 // frames in file-name order (zero-pad the numbers), so the whole daemon runs on a PC. Frames
 // are BGR24 at the configured size (resized when the recording differs), decoded into two
 // buffers allocated by start(): the caller may hold one frame while the next one decodes.
-// A looping folder whose frames fit in 64 MiB at the configured size is decoded once: later
+// A looping folder whose frames fit in 32 MiB at the configured size is decoded once: later
 // passes copy the kept images (files changed meanwhile are not reread until start()).
 //
 // Pacing (realtime): frame k is due at start + k / fps on the clock and is stamped with that

@@ -39,13 +39,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   // Segmenters are cached: making one fills a 64 Ki-entry chroma table, which would dominate.
   static std::map<std::tuple<int, int, bool, int, int>, std::unique_ptr<Segmenter>> cache;
-  auto segmenter = [&](int sw) -> Segmenter& {
-    auto& p = cache[{sw, h, opt.denoise, opt.min_person_pixels, opt.max_hole_pixels}];
-    if (!p) p = std::make_unique<Segmenter>(sw, h, opt);
+  auto segmenter = [&](int sw, const SegmentOptions& o) -> Segmenter& {
+    auto& p = cache[{sw, h, o.denoise, o.min_person_pixels, o.max_hole_pixels}];
+    if (!p) p = std::make_unique<Segmenter>(sw, h, o);
     return *p;
   };
   Silhouette s;
-  const bool found = segmenter(w).segment(f, s);
+  const bool found = segmenter(w, opt).segment(f, s);
   int count = 0;
   for (int y = 0; y < s.mask.height; ++y)
     for (int x = 0; x < s.mask.width; ++x) {
@@ -57,7 +57,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
   if (found && count != s.area) __builtin_trap();
-  // A frame of another size is refused, not read out of bounds.
-  if (segmenter(w + 2).segment(f, s)) __builtin_trap();
+  // A frame of another size is refused, not read out of bounds (the options do not matter
+  // here: the defaults, so this adds one segmenter per size rather than one per option set).
+  if (segmenter(w + 2, SegmentOptions{}).segment(f, s)) __builtin_trap();
   return 0;
 }
