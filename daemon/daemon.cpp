@@ -19,8 +19,9 @@ Daemon::~Daemon() { stop(); }
 int Daemon::modbus_port() const { return modbus_ ? modbus_->port() : 0; }
 
 namespace {
-ModbusServerConfig modbus_config(const DaemonConfig& cfg, int joint_count) {
+ModbusServerConfig modbus_config(const DaemonConfig& cfg, int joint_count, const hal::Clock& clock) {
   ModbusServerConfig mc;
+  mc.clock = &clock;  // idle timeouts and evictions on the daemon's clock
   mc.bind = cfg.modbus_bind;
   mc.port = cfg.modbus_port;
   mc.unit_id = cfg.unit_id;
@@ -42,7 +43,7 @@ Status Daemon::start() {
   joints_ = std::move(jm).value();
 
   if (cfg_.modbus_enabled) {
-    modbus_ = std::make_unique<ModbusServer>(modbus_config(cfg_, static_cast<int>(joints_.joints.size())), store_,
+    modbus_ = std::make_unique<ModbusServer>(modbus_config(cfg_, static_cast<int>(joints_.joints.size()), parts_.clock), store_,
                                              control_);
     if (Status s = modbus_->start(); !s) return s;
   }

@@ -25,6 +25,7 @@
 #include <string>
 #include <thread>
 #include <vector>
+#include "hal/mock/mock_clock.h"
 #include "test_support.h"
 
 using namespace posegraph::daemon;
@@ -731,6 +732,32 @@ TEST(ModbusServer, IdleAndIncompleteClientsAreClosed) {
   EXPECT_EQ(cn.timeouts, 1u);
   EXPECT_EQ(cn.garbage, 1u);
   EXPECT_EQ(cn.requests, 0u);
+}
+
+// The idle timeout is on the configured clock (the daemon's): a MockClock moved past it closes
+// the silent client at once, and real time passing does not close anyone.
+TEST(ModbusServer, IdleTimeoutRunsOnTheConfiguredClock) {
+  posegraph::hal::MockClock clock(1'000'000'000);
+  ModbusServerConfig cfg = make_config(1, false);
+  cfg.idle_timeout_ms = 60000;
+  cfg.clock = &clock;
+  Harness h(cfg);
+  ASSERT_TRUE(h.ok) << h.error;
+  RawClient silent(h.port());
+  MbClient poller(h.port());
+  ASSERT_TRUE(poller.connected());
+  ASSERT_TRUE(eventually([&] { return h.counters().clients == 2; }));
+  clock.advance(std::chrono::seconds(59));
+  // Two round trips: the server has expired its clients at the new time at least once since.
+  ASSERT_EQ(poller.read(true, 0, 1).size(), 1u);
+  ASSERT_EQ(poller.read(true, 0, 1).size(), 1u);
+  EXPECT_EQ(h.counters().clients, 2);
+  EXPECT_EQ(h.counters().timeouts, 0u);
+  clock.advance(std::chrono::seconds(2));  // the silent one is 61 s idle, the poller 2 s
+  EXPECT_TRUE(silent.closed_by_server());
+  EXPECT_TRUE(eventually([&] { return h.counters().clients == 1; }));
+  EXPECT_EQ(h.counters().timeouts, 1u);
+  EXPECT_EQ(poller.read(true, 0, 1).size(), 1u);
 }
 
 TEST(ModbusServer, ProtocolViolationsCloseOnlyThatClient) {

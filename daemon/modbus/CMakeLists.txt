@@ -13,4 +13,4 @@ add_library(posegraph_modbus STATIC
   registers.cpp
   server.cpp)
 target_include_directories(posegraph_modbus PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(posegraph_modbus PUBLIC posegraph_log PRIVATE posegraph_flags PkgConfig::MODBUS)
+target_link_libraries(posegraph_modbus PUBLIC posegraph_log posegraph_clock PRIVATE posegraph_flags PkgConfig::MODBUS)

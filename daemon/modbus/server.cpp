@@ -70,7 +70,7 @@ void ModbusServer::Impl::poll_once(int timeout_ms) {
     ::poll(nullptr, 0, timeout_ms);
     return;
   }
-  const Clock::time_point now = Clock::now();
+  const Clock::time_point now = this->now();
   int wait = timeout_ms;
   nfds_t n = 0;
   pfds[n] = pollfd{listen_fd.get(), POLLIN, 0};
@@ -90,14 +90,14 @@ void ModbusServer::Impl::poll_once(int timeout_ms) {
   if (rc < 0 && errno != EINTR && log_ok(LogLevel::Warn))
     log(LogLevel::Warn, "modbus", "poll: %s", std::strerror(errno));
   if (rc > 0) {
-    const Clock::time_point t = Clock::now();
+    const Clock::time_point t = this->now();
     for (nfds_t k = 1; k < n; ++k)
       if (pfds[k].revents != 0)
         on_readable(clients[static_cast<std::size_t>(pfd_slot[k])], pfds[k].revents, t);
     // After the clients, so no slot freed or filled here is one polled above.
     if (pfds[0].revents & POLLIN) accept_pending(t);
   }
-  expire(Clock::now());
+  expire(this->now());
 }
 
 void ModbusServer::Impl::accept_pending(Clock::time_point now) {

@@ -16,6 +16,7 @@
 #include "daemon/modbus/limits.h"
 #include "daemon/modbus/registers.h"
 #include "daemon/snapshot.h"
+#include "hal/clock.h"
 
 namespace posegraph::daemon {
 
@@ -42,6 +43,11 @@ struct ModbusServerConfig {
   int frame_timeout_ms = modbus_limits::kFrameTimeoutMs.def;
   bool allow_writes = false;    // FC06/FC16 to the control block
   RegisterLayout layout;
+  // The idle, frame and eviction times (and the log rate limit) are on this clock, which must
+  // outlive the server; nullptr = the system clock. poll() still waits in real time, at most
+  // the time to the next deadline on this clock, so a stepped MockClock is seen within one
+  // poll_once(timeout).
+  const hal::Clock* clock = nullptr;
 };
 
 class ModbusServer {

@@ -26,10 +26,13 @@
 #include "daemon/modbus/server.h"
 #include "hal/detail/unique_fd.h"
 #include "hal/log/log.h"
+#include "hal/system/system_clock.h"
 
 namespace posegraph::daemon {
 namespace modbus_detail {
 
+// Time points on the server's hal::Clock (its nanoseconds as a steady_clock time point: the
+// system clock is CLOCK_MONOTONIC, steady_clock's epoch; a MockClock's epoch is its own).
 using Clock = std::chrono::steady_clock;
 using Fd = hal::detail::UniqueFd;
 
@@ -37,10 +40,6 @@ constexpr int kMaxAcceptsPerPoll = 64;
 // Per-connection messages: at most this many per window (LogLimiter).
 constexpr int kPeerLogLines = 20;
 constexpr std::uint64_t kPeerLogWindowNs = 10'000'000'000ull;
-
-inline std::uint64_t ns_of(Clock::time_point t) {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
-}
 
 inline int ms_until(Clock::time_point deadline, Clock::time_point now) {
   if (deadline <= now) return 0;
@@ -70,7 +69,7 @@ using namespace modbus_detail;
 
 struct ModbusServer::Impl {
   Impl(ModbusServerConfig c, const SnapshotStore& s, ControlRequests& ctl)
-      : cfg(std::move(c)), store(s), control(ctl) {}
+      : cfg(std::move(c)), store(s), control(ctl), clock(cfg.clock ? *cfg.clock : system_clock) {}
   ~Impl() {
     clients.clear();  // closes the client descriptors
     if (map) modbus_mapping_free(map);
@@ -95,11 +94,16 @@ struct ModbusServer::Impl {
   void drop(Client& c);
   // Per-peer messages are rate limited; the check comes after the level filter, so lines below
   // the level neither print nor use up the allowance.
-  bool log_ok(LogLevel level) { return log_enabled(level) && limiter.allow(ns_of(Clock::now())); }
+  bool log_ok(LogLevel level) { return log_enabled(level) && limiter.allow(clock.now_ns()); }
+  Clock::time_point now() const {
+    return Clock::time_point(std::chrono::nanoseconds(static_cast<std::int64_t>(clock.now_ns())));
+  }
 
   ModbusServerConfig cfg;
   const SnapshotStore& store;
   ControlRequests& control;
+  hal::SystemClock system_clock;
+  const hal::Clock& clock;  // cfg.clock or system_clock
 
   AllowList allow;
   Fd listen_fd;
