@@ -130,6 +130,15 @@ int main(int argc, char** argv) {
 
   std::vector<Sample> samples;
   const auto t0 = Clock::now();
+  auto sample = [&] {
+    Sample s;
+    s.t = std::chrono::duration<double>(Clock::now() - t0).count();
+    s.frames = latest;
+    s.rss_kb = status_field(pid, "VmRSS:");
+    s.threads = static_cast<int>(status_field(pid, "Threads:"));
+    s.fds = count_fds(pid);
+    return s;
+  };
   while (latest < frames) {
     int st = 0;
     if (waitpid(pid, &st, WNOHANG) == pid) {
@@ -138,15 +147,10 @@ int main(int argc, char** argv) {
       for (auto& t : threads) t.join();
       return 1;
     }
-    Sample s;
-    s.t = std::chrono::duration<double>(Clock::now() - t0).count();
-    s.frames = latest;
-    s.rss_kb = status_field(pid, "VmRSS:");
-    s.threads = static_cast<int>(status_field(pid, "Threads:"));
-    s.fds = count_fds(pid);
-    samples.push_back(s);
+    samples.push_back(sample());
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
+  samples.push_back(sample());  // the end: the sample that reached FRAMES
   stop = true;
   for (auto& t : threads) t.join();
   long dropped = -1;  // registers 11..12: frames dropped by the capture queue
