@@ -130,6 +130,15 @@ int main(int argc, char** argv) {
 
   std::vector<Sample> samples;
   const auto t0 = Clock::now();
+  auto sample = [&] {
+    Sample s;
+    s.t = std::chrono::duration<double>(Clock::now() - t0).count();
+    s.frames = latest;
+    s.rss_kb = status_field(pid, "VmRSS:");
+    s.threads = static_cast<int>(status_field(pid, "Threads:"));
+    s.fds = count_fds(pid);
+    return s;
+  };
   while (latest < frames) {
     int st = 0;
     if (waitpid(pid, &st, WNOHANG) == pid) {
@@ -138,17 +147,18 @@ int main(int argc, char** argv) {
       for (auto& t : threads) t.join();
       return 1;
     }
-    Sample s;
-    s.t = std::chrono::duration<double>(Clock::now() - t0).count();
-    s.frames = latest;
-    s.rss_kb = status_field(pid, "VmRSS:");
-    s.threads = static_cast<int>(status_field(pid, "Threads:"));
-    s.fds = count_fds(pid);
-    samples.push_back(s);
+    samples.push_back(sample());
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
+  samples.push_back(sample());  // the end: the sample that reached FRAMES
   stop = true;
   for (auto& t : threads) t.join();
+  long dropped = -1;  // registers 11..12: frames dropped by the capture queue
+  if (modbus_t* c = connect(port)) {
+    std::uint16_t r[13];
+    if (modbus_read_input_registers(c, 0, 13, r) == 13) dropped = (long{r[11]} << 16) | r[12];
+    close_client(c);
+  }
   kill(pid, SIGTERM);
   int st = 0;
   waitpid(pid, &st, 0);
@@ -176,7 +186,8 @@ int main(int argc, char** argv) {
   std::printf("soak: threads    warm-up %d  end %d  max %d\n", w.threads, e.threads, th_max);
   std::printf("soak: modbus     %ld polls by 16 clients (%ld errors), %ld reconnect-and-read cycles (%ld errors)\n",
               polls.load(), poll_errors.load(), reconnects.load(), reconnect_errors.load());
+  std::printf("soak: frames dropped by the capture queue %ld (registers 11..12; -1: not read)\n", dropped);
   std::printf("soak: posegraphd exit status %d\n", WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st));
   const bool grew = fd_max > w.fds + 1 || th_max > w.threads;
-  return grew || poll_errors > 0 || reconnect_errors > 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0 ? 1 : 0;
+  return grew || dropped != 0 || poll_errors > 0 || reconnect_errors > 0 || !WIFEXITED(st) || WEXITSTATUS(st) != 0 ? 1 : 0;
 }
