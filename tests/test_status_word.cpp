@@ -43,3 +43,22 @@ TEST(StatusWord, PlateBitFollowsThePlate) {
   in.plate_in_use = true;
   EXPECT_NE(status_word(in).bits & kStatusPlate, 0);
 }
+
+// A camera fault makes the pose stale at once, whatever the vision loop's own freshness says
+// (it lags the capture thread by a frame): FAULT is never published beside TRACKING.
+TEST(StatusWord, CameraFaultIsNeverTracking) {
+  for (ErrorCode e : {ErrorCode::NoCamera, ErrorCode::CameraTimeout, ErrorCode::CameraDisconnected,
+                      ErrorCode::BadFrames, ErrorCode::CameraError}) {
+    StatusInputs in = tracking_inputs();
+    in.camera_error = e;
+    const StatusWord w = status_word(in);
+    EXPECT_NE(w.bits & kStatusFault, 0) << error_code_name(e);
+    EXPECT_NE(w.bits & kStatusStale, 0) << error_code_name(e);
+    EXPECT_EQ(w.bits & (kStatusTracking | kStatusLost | kStatusSearching | kStatusNoPerson), 0) << error_code_name(e);
+  }
+  // The end of a replay is reported but the frames queued before it were current.
+  StatusInputs in = tracking_inputs();
+  in.camera_error = ErrorCode::EndOfInput;
+  EXPECT_NE(status_word(in).bits & kStatusTracking, 0);
+  EXPECT_EQ(status_word(in).bits & kStatusStale, 0);
+}
