@@ -438,27 +438,32 @@ struct EvalArgs {
   int lag = 12;
   double fps = 30;
   bool no_full = false;
+  double girth = 1, limbs = 1, heading = 0, turn = 0;
+  unsigned colours = 0;
 };
 
 int print_eval(const std::vector<ClipEval>& rows) {
-  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
-              "single", "path/orc", "trim!=full");
+  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s %8s %8s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
+              "single", "path/orc", "trim!=full", "head!", "grd_hd!");
   ClipEval tot;
   double w = 0;
   for (const auto& r : rows) {
-    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%%\n", r.name.c_str(), r.frames, r.path_mm,
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%%\n", r.name.c_str(), r.frames, r.path_mm,
                 r.greedy_mm, r.global_mm, r.oracle_mm, r.single_mm, r.path_mm / r.oracle_mm,
-                100.0 * r.trimmed_differs / r.frames);
+                100.0 * r.trimmed_differs / r.frames, 100.0 * r.heading_wrong / r.frames,
+                100.0 * r.greedy_heading_wrong / r.frames);
     const double f = r.frames;
     tot.path_mm += r.path_mm * f, tot.greedy_mm += r.greedy_mm * f, tot.global_mm += r.global_mm * f;
     tot.oracle_mm += r.oracle_mm * f, tot.single_mm += r.single_mm * f;
     tot.trimmed_differs += r.trimmed_differs, tot.frames += r.frames;
+    tot.heading_wrong += r.heading_wrong, tot.greedy_heading_wrong += r.greedy_heading_wrong;
     w += f;
   }
   if (w > 0)
-    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%%\n", "overall", tot.frames, tot.path_mm / w,
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%%\n", "overall", tot.frames, tot.path_mm / w,
                 tot.greedy_mm / w, tot.global_mm / w, tot.oracle_mm / w, tot.single_mm / w, tot.path_mm / tot.oracle_mm,
-                100.0 * tot.trimmed_differs / tot.frames);
+                100.0 * tot.trimmed_differs / tot.frames, 100.0 * tot.heading_wrong / tot.frames,
+                100.0 * tot.greedy_heading_wrong / tot.frames);
   return 0;
 }
 
@@ -506,6 +511,9 @@ int run_eval(EvalArgs& a) {
   opt.tracker.lag = a.lag;
   opt.camera = &cam;
   opt.compare_full = !a.no_full;
+  opt.build.girth = a.girth, opt.build.limbs = a.limbs;
+  opt.screen.palette = palette_from_seed(a.colours);
+  opt.heading_deg = a.heading, opt.turn_deg = a.turn;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
   if (!err.empty()) return fail(err);
   return print_eval(rows);
@@ -635,6 +643,11 @@ int main(int argc, char** argv) {
   eval->add_option("--lag", ea.lag, "Look-ahead frames L")->capture_default_str()->check(CLI::Range(0, 120));
   eval->add_option("--fps", ea.fps, "Render the clips at this rate")->capture_default_str();
   eval->add_flag("--no-full", ea.no_full, "Skip the every-node comparison run");
+  eval->add_option("--girth", ea.girth, "Render a body this much broader (capsule radii)")->capture_default_str()->check(CLI::Range(0.5, 2.0));
+  eval->add_option("--limbs", ea.limbs, "Render arms and legs this much longer")->capture_default_str()->check(CLI::Range(0.5, 2.0));
+  eval->add_option("--colours", ea.colours, "Clothing, skin and hair colours from this seed (0: the default)");
+  eval->add_option("--heading", ea.heading, "Turn the clip about the vertical by this many degrees (180: facing away)")->capture_default_str();
+  eval->add_option("--turn", ea.turn, "... and turn it by this many degrees more over one second mid-clip")->capture_default_str();
 
   std::string demo_out = "posegraph-demo";
   auto* demo = app.add_subcommand("demo", "The embedded default: generated motions, graph, clip, tracking, accuracy");

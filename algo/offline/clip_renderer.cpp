@@ -1,5 +1,7 @@
 #include "algo/offline/clip_renderer.h"
 
+#include "algo/mocap/joints.h"
+
 namespace posegraph {
 
 void pose_points(const Skeleton& skel, std::span<const double> frame, double scale, std::span<Vec3> points) {
@@ -10,17 +12,35 @@ void pose_points(const Skeleton& skel, std::span<const double> frame, double sca
   for (Vec3& p : points) p.x -= root.x, p.z -= root.z;
 }
 
-ClipRenderer::ClipRenderer(const Skeleton& skel, const CameraModel& cam, double scale)
-    : skel_(skel),
+Skeleton with_limb_scale(const Skeleton& skel, double limbs) {
+  Skeleton out = skel;
+  const std::vector<JointLabel> lab = label_joints(skel);
+  for (std::size_t j = 0; j < out.joints.size(); ++j) {
+    const int p = out.joints[j].parent;
+    if (p < 0) continue;
+    const JointRole r = lab[static_cast<std::size_t>(p)].role;
+    if (r == JointRole::UpperArm || r == JointRole::ForeArm || r == JointRole::UpLeg || r == JointRole::Leg)
+      out.joints[j].offset = out.joints[j].offset * limbs;
+  }
+  return out;
+}
+
+ClipRenderer::ClipRenderer(const Skeleton& skel, const CameraModel& cam, double scale, const BodyBuild& build)
+    : skel_(build.limbs == 1.0 ? skel : with_limb_scale(skel, build.limbs)),
       scale_(scale),
-      model_(skel),
+      model_(skel_, build.girth),
       renderer_(model_, cam),
       mask_(cam.width, cam.height, 1),
       parts_(cam.width, cam.height, 1),
       points_(2 * skel.joints.size()) {}
 
-const Image8& ClipRenderer::render(std::span<const double> frame, unsigned seed, const GreenScreenOptions& screen) {
+const Image8& ClipRenderer::render(std::span<const double> frame, unsigned seed, const GreenScreenOptions& screen,
+                                   double yaw_deg) {
   pose_points(skel_, frame, scale_, points_);
+  if (yaw_deg != 0) {
+    const Mat3 r = axis_rotation(1, yaw_deg);
+    for (Vec3& p : points_) p = r * p;
+  }
   renderer_.render(points_, mask_, &parts_);
   GreenScreenOptions so = screen;
   so.seed = screen.seed + seed;

@@ -24,7 +24,28 @@ double mpjpe(const Vec3* a, const Vec3* b, std::size_t m) {
   return s / static_cast<double>(m);
 }
 
+// Signed angle a - b wrapped to (-pi, pi].
+double angle_diff(double a, double b) {
+  double d = std::fmod(a - b, 2 * kPi);
+  if (d > kPi) d -= 2 * kPi;
+  if (d <= -kPi) d += 2 * kPi;
+  return d;
+}
+
 }  // namespace
+
+double eval_yaw(const EvalOptions& opt, std::size_t i, std::size_t n) {
+  if (opt.turn_deg == 0 || n == 0) return opt.heading_deg;
+  const double t = static_cast<double>(i) / opt.fps, mid = 0.5 * static_cast<double>(n) / opt.fps;
+  const double u = std::clamp(t - (mid - 0.5), 0.0, 1.0);  // one second centred mid-clip
+  return opt.heading_deg + opt.turn_deg * u;
+}
+
+double posture_heading(const Vec3* major) {
+  // hips L/R are major joints 0 and 1, shoulders L/R 9 and 10.
+  const Vec3 lat = (major[0] - major[1]) + (major[9] - major[10]);
+  return std::atan2(-lat.z, lat.x);
+}
 
 Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::string& name, const EvalOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -48,7 +69,14 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   std::vector<Vec3> scratch(skel.joints.size());
   std::vector<Vec3> truth(nf * m), nodes(static_cast<std::size_t>(g.node_count()) * m);
   std::vector<double> buf(ch);
-  for (std::size_t i = 0; i < nf; ++i) major_positions(skel, clip.frame(frames[i]), scale, major, scratch, &truth[i * m]);
+  for (std::size_t i = 0; i < nf; ++i) {
+    major_positions(skel, clip.frame(frames[i]), scale, major, scratch, &truth[i * m]);
+    const double yaw = eval_yaw(opt, i, nf);
+    if (yaw != 0) {
+      const Mat3 r = axis_rotation(1, yaw);
+      for (std::size_t k = 0; k < m; ++k) truth[i * m + k] = r * truth[i * m + k];
+    }
+  }
   for (int v = 0; v < g.node_count(); ++v) {
     const auto c = g.channels(v);
     std::copy(c.begin(), c.end(), buf.begin());
@@ -59,7 +87,7 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   const CameraModel& cam = opt.camera ? *opt.camera : g.camera();
   if (cam.width != g.camera().width || cam.height != g.camera().height)
     return Error{name + ": the camera's image size differs from the graph's"};
-  ClipRenderer renderer(skel, cam, scale);
+  ClipRenderer renderer(skel, cam, scale, opt.build);
   Segmenter seg(cam.width, cam.height, opt.segment);
   SilhouetteEncoder enc(g.canonical(), cam.width, cam.height);
   Silhouette sil;
@@ -72,11 +100,17 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   r.name = name;
   r.frames = static_cast<int>(nf);
   for (std::size_t i = 0; i < nf; ++i) {
-    const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen);
+    const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen, eval_yaw(opt, i, nf));
     person[i] = seg.segment(bgr.view_bgr(), sil) && enc.encode(sil.mask, sil.box, f, {q.data() + i * px, px});
     r.no_person += person[i] ? 0 : 1;
   }
 
+  auto heading_wrong = [&](const std::vector<std::uint32_t>& out_nodes) {
+    int wrong = 0;
+    for (std::size_t i = 0; i < nf; ++i)
+      wrong += std::abs(angle_diff(posture_heading(&nodes[out_nodes[i] * m]), posture_heading(&truth[i * m]))) > kPi / 2;
+    return wrong;
+  };
   auto run = [&](const TrackerOptions& to, std::vector<std::uint32_t>& out_nodes) {
     Tracker t(g, to);
     out_nodes.assign(nf, 0);
@@ -96,6 +130,8 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   TrackerOptions greedy = opt.tracker;
   greedy.lag = 0;
   r.greedy_mm = run(greedy, other);
+  r.heading_wrong = heading_wrong(path_nodes);
+  r.greedy_heading_wrong = heading_wrong(other);
   TrackerOptions global = opt.tracker;
   global.mode = TrackMode::Global;
   r.global_mm = run(global, other);

@@ -18,7 +18,16 @@ struct EvalOptions {
   TrackerOptions tracker;  // the path-selection tracker evaluated (mode and lag)
   bool compare_full = true;  // also run TrackMode::Full to count trimmed-vs-full differences
   const CameraModel* camera = nullptr;  // render through this camera (default: the graph's)
+  BodyBuild build;          // the rendered person's build (the graph's is the default)
+  double heading_deg = 0;   // the clip turned about the vertical by this much (180: facing away)
+  double turn_deg = 0;      // ... and turning by this much more over one second mid-clip
 };
+
+// The clip's yaw offset at frame i of n (EvalOptions::heading_deg and turn_deg), degrees.
+double eval_yaw(const EvalOptions& opt, std::size_t i, std::size_t n);
+// Heading of a posture given as the major joints (major_joints order, hips-relative): the angle
+// about the vertical of its left-right axis (hips and shoulders), radians.
+double posture_heading(const Vec3* major);
 
 struct ClipEval {
   std::string name;
@@ -31,6 +40,8 @@ struct ClipEval {
   double single_mm = 0;        // best single node held for the whole clip
   double full_mm = 0;          // TrackMode::Full with the same lag (if compare_full)
   int trimmed_differs = 0;     // frames where Trimmed and Full committed different nodes
+  int heading_wrong = 0;       // path frames whose heading is off by more than 90 degrees
+  int greedy_heading_wrong = 0;
   double seconds = 0;
 };
 

@@ -32,6 +32,7 @@ enum Part : std::uint8_t {
   kShinR,
   kFootR,
   kOther,
+  kFace,  // drawn as a patch on the head capsule (BodyModel::face)
   kPartCount
 };
 
@@ -46,7 +47,30 @@ std::uint8_t side_part(Side s, Part left, Part right) {
 
 }  // namespace
 
-BodyModel::BodyModel(const Skeleton& skel) : joints_(static_cast<int>(skel.joints.size())) {
+PartLabel part_label_of(std::uint8_t part_value) {
+  if (part_value == 0) return PartLabel::None;
+  switch (part_value - 1) {
+    case kHead: return PartLabel::Hair;
+    case kFace:
+    case kNeck: return PartLabel::Face;
+    case kPelvis: return PartLabel::Pelvis;
+    case kUpperArmL: return PartLabel::UpperArmL;
+    case kUpperArmR: return PartLabel::UpperArmR;
+    case kForeArmL:
+    case kHandL: return PartLabel::ForeArmL;
+    case kForeArmR:
+    case kHandR: return PartLabel::ForeArmR;
+    case kThighL: return PartLabel::ThighL;
+    case kThighR: return PartLabel::ThighR;
+    case kShinL: return PartLabel::ShinL;
+    case kShinR: return PartLabel::ShinR;
+    case kFootL:
+    case kFootR: return PartLabel::Feet;
+    default: return PartLabel::Torso;
+  }
+}
+
+BodyModel::BodyModel(const Skeleton& skel, double girth) : joints_(static_cast<int>(skel.joints.size())) {
   const int n = joints_;
   const std::vector<Label> lab = label_joints(skel);
   std::vector<Vec3> rest(n);  // rest-pose positions, BVH units
@@ -89,7 +113,8 @@ BodyModel::BodyModel(const Skeleton& skel) : joints_(static_cast<int>(skel.joint
 
   const int J = n;
   auto add = [&](int from, int to, double r0, double r1, std::uint8_t part) {
-    capsules_.push_back(Capsule{from, to, r0, r1, part});
+    capsules_.push_back(Capsule{from, to, r0 * girth, r1 * girth, part});
+    if (part == kHead && face_.head_from < 0) face_.head_from = from, face_.head_to = to, face_.radius = 0.5 * (r0 + r1) * girth;
   };
   auto bone_len = [&](int j) { return norm(skel.joints[j].offset); };
   constexpr double kZero = 1e-9;
@@ -216,6 +241,8 @@ BodyModel::BodyModel(const Skeleton& skel) : joints_(static_cast<int>(skel.joint
     add(arm_l, arm_r, 0.06, 0.06, kTorso);
   if (leg_l >= 0 && leg_r >= 0 && norm(rest[leg_l] - rest[leg_r]) > kZero)
     add(leg_l, leg_r, 0.085, 0.085, kPelvis);
+  face_.shoulder_l = arm_l, face_.shoulder_r = arm_r;
+  if (arm_l < 0 || arm_r < 0) face_.head_from = face_.head_to = -1;
 }
 
 SilhouetteRenderer::SilhouetteRenderer(const BodyModel& model, const CameraModel& cam)
@@ -226,8 +253,9 @@ namespace {
 // Rasterises a 2-D tapered capsule: a pixel (centre at +0.5) is inside when its distance to
 // the segment a-b is at most the radius interpolated at the closest point, or it lies in one
 // of the end discs.
+// A decal (the face) only relabels pixels that are already person.
 void fill_capsule(double ax, double ay, double ra, double bx, double by, double rb, Image8& mask,
-                  Image8* parts, std::uint8_t part_value) {
+                  Image8* parts, std::uint8_t part_value, bool decal = false) {
   const int w = mask.width, h = mask.height;
   const double x_lo = std::min(ax - ra, bx - rb), x_hi = std::max(ax + ra, bx + rb);
   const double y_lo = std::min(ay - ra, by - rb), y_hi = std::max(ay + ra, by + rb);
@@ -253,7 +281,9 @@ void fill_capsule(double ax, double ay, double ra, double bx, double by, double 
       const double wx_b = x + 0.5 - bx;
       const bool inside = dx * dx + dy * dy <= r * r || wx * wx + wy * wy <= ra2 ||
                           wx_b * wx_b + wy_b * wy_b <= rb2;
-      if (inside) {
+      if (inside && decal) {
+        if (m[x] && pr) pr[x] = part_value;
+      } else if (inside) {
         m[x] = 255;
         if (pr) pr[x] = part_value;
       }
@@ -279,6 +309,29 @@ void SilhouetteRenderer::render(std::span<const Vec3> points, Image8& mask, Imag
   if (points.size() < np) return;
   constexpr double kNear = 0.0501;  // just beyond the projector's near plane
   const double f = proj_.focal_px();
+
+  // The face patch: a sphere inside the head capsule, towards its front (forward = the
+  // person's left x up), lower than the crown so that hair stays on top.
+  const auto& fg = model_.face();
+  Vec3 face_centre;
+  bool has_face = false;
+  if (parts && fg.head_from >= 0 && static_cast<std::size_t>(std::max(fg.head_from, fg.head_to)) < np &&
+      static_cast<std::size_t>(std::max(fg.shoulder_l, fg.shoulder_r)) < np) {
+    const Vec3 h0 = points[fg.head_from], h1 = points[fg.head_to];
+    const Vec3 up = normalized(h1 - h0);
+    Vec3 fwd = cross(points[fg.shoulder_l] - points[fg.shoulder_r], up);
+    fwd = normalized(fwd - up * dot(fwd, up));
+    if (norm(fwd) > 0.5) {
+      face_centre = (h0 + h1) * 0.5 + fwd * (0.35 * fg.radius) - up * (0.15 * norm(h1 - h0));
+      has_face = true;
+    }
+  }
+  auto draw_face = [&] {
+    double x = 0, y = 0, d = 0;
+    if (!proj_.project(face_centre, x, y, d)) return;
+    const double r = 0.6 * fg.radius * f / d;
+    fill_capsule(x, y, r, x, y, r, mask, parts, static_cast<std::uint8_t>(kFace + 1), true);
+  };
 
   auto draw = [&](const Capsule& c) {
     if (c.from < 0 || c.to < 0 || static_cast<std::size_t>(c.from) >= np ||
@@ -321,50 +374,75 @@ void SilhouetteRenderer::render(std::span<const Vec3> points, Image8& mask, Imag
     const Vec3 mid = (points[c.from] + points[c.to]) * 0.5;
     order.emplace_back(dot(mid - cam_.position, fwd), i);
   }
+  if (has_face) order.emplace_back(dot(face_centre - cam_.position, fwd), caps.size());
   std::sort(order.begin(), order.end(), [](const auto& l, const auto& r) {
     return l.first > r.first || (l.first == r.first && l.second < r.second);
   });
-  for (const auto& o : order) draw(caps[o.second]);
+  for (const auto& o : order) o.second < caps.size() ? draw(caps[o.second]) : draw_face();
 }
 
 namespace {
 
-struct Bgr {
-  double b, g, r;
-};
+using Bgr = BodyPalette::Bgr;
 
-// Clothes and skin, deliberately far from the backdrop's green.
-Bgr part_colour(int part) {
-  constexpr Bgr kSkin{125, 155, 225}, kShirt{70, 55, 175}, kSleeve{60, 50, 160},
-      kTrousers{150, 50, 90}, kShoes{50, 30, 100}, kOther{120, 110, 125};
+Bgr part_colour(int part, const BodyPalette& p) {
   switch (part) {
     case kHead:
+      return p.hair;
+    case kFace:
     case kNeck:
     case kHandL:
     case kHandR:
-      return kSkin;
-    case kTorso:
-      return kShirt;
-    case kUpperArmL:
-    case kUpperArmR:
     case kForeArmL:
     case kForeArmR:
-      return kSleeve;
+      return p.skin;
+    case kTorso:
+      return p.shirt;
+    case kUpperArmL:
+    case kUpperArmR:
+      return p.sleeve;
     case kPelvis:
     case kThighL:
     case kThighR:
     case kShinL:
     case kShinR:
-      return kTrousers;
+      return p.trousers;
     case kFootL:
     case kFootR:
-      return kShoes;
+      return p.shoes;
     default:
-      return kOther;
+      return p.other;
   }
 }
 
 }  // namespace
+
+BodyPalette palette_from_seed(unsigned seed) {
+  BodyPalette p;
+  if (seed == 0) return p;
+  std::uint32_t st = seed * 2654435761u + 0x6D2B79F5u;
+  auto next = [&] {
+    st ^= st << 13, st ^= st >> 17, st ^= st << 5;
+    return (st >> 8) / 16777216.0;  // [0, 1)
+  };
+  // Clothes: any hue but green's, any brightness a camera can still segment.
+  auto cloth = [&] {
+    for (;;) {
+      const Bgr c{30 + 200 * next(), 30 + 200 * next(), 30 + 200 * next()};
+      if (c.g < std::max(c.b, c.r) + 10) return c;
+    }
+  };
+  constexpr Bgr kSkins[] = {{125, 155, 225}, {95, 130, 200}, {60, 90, 150}, {40, 60, 100}, {150, 180, 235}};
+  constexpr Bgr kHairs[] = {{25, 30, 40}, {35, 45, 70}, {60, 110, 170}, {150, 150, 155}, {30, 50, 120}};
+  p.skin = kSkins[static_cast<int>(next() * 5) % 5];
+  p.hair = kHairs[static_cast<int>(next() * 5) % 5];
+  p.shirt = cloth();
+  p.sleeve = next() < 0.5 ? p.shirt : cloth();
+  p.trousers = cloth();
+  p.shoes = cloth();
+  p.other = p.shirt;
+  return p;
+}
 
 void compose_green_screen(const Image8& mask, const Image8* parts, const GreenScreenOptions& opt,
                           Image8& bgr_out) {
@@ -408,7 +486,7 @@ void compose_green_screen(const Image8& mask, const Image8* parts, const GreenSc
       const double light =
           (1.0 - 0.7 * g * 0.5 * (fx + fy)) * (1.0 - 0.3 * g * 0.5 * (vx * vx + vy * vy));
       Bgr c = kGreen;
-      if (m[x]) c = part_colour(pr && pr[x] ? pr[x] - 1 : (pr ? kOther : kTorso));
+      if (m[x]) c = part_colour(pr && pr[x] ? pr[x] - 1 : (pr ? kOther : kTorso), opt.palette);
       o[3 * x + 0] = clamp8(c.b * light + noise());
       o[3 * x + 1] = clamp8(c.g * light + noise());
       o[3 * x + 2] = clamp8(c.r * light + noise());
