@@ -438,8 +438,9 @@ struct EvalArgs {
   int lag = 12;
   double fps = 30;
   bool no_full = false;
-  double girth = 1, limbs = 1, heading = 0, turn = 0;
+  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = 1;
   unsigned colours = 0;
+  bool no_twins = false;
 };
 
 int print_eval(const std::vector<ClipEval>& rows) {
@@ -514,6 +515,8 @@ int run_eval(EvalArgs& a) {
   opt.build.girth = a.girth, opt.build.limbs = a.limbs;
   opt.screen.palette = palette_from_seed(a.colours);
   opt.heading_deg = a.heading, opt.turn_deg = a.turn;
+  opt.tracker.appearance.weight = static_cast<Score>(std::lround(a.appearance * kScoreOne));
+  opt.tracker.twins = !a.no_twins;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
   if (!err.empty()) return fail(err);
   return print_eval(rows);
@@ -648,6 +651,8 @@ int main(int argc, char** argv) {
   eval->add_option("--colours", ea.colours, "Clothing, skin and hair colours from this seed (0: the default)");
   eval->add_option("--heading", ea.heading, "Turn the clip about the vertical by this many degrees (180: facing away)")->capture_default_str();
   eval->add_option("--turn", ea.turn, "... and turn it by this many degrees more over one second mid-clip")->capture_default_str();
+  eval->add_option("--appearance", ea.appearance, "Weight of the colour cue against the silhouette (0: off)")->capture_default_str()->check(CLI::Range(0.0, 8.0));
+  eval->add_flag("--no-twins", ea.no_twins, "Leave the hypotheses' heading and mirror twins out of the candidates");
 
   std::string demo_out = "posegraph-demo";
   auto* demo = app.add_subcommand("demo", "The embedded default: generated motions, graph, clip, tracking, accuracy");

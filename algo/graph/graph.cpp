@@ -31,11 +31,15 @@ enum SectionId : std::uint32_t {
   kCoarse,
   kAdjOffsets,
   kAdj,
-  kSectionCount = kAdj
+  kParts,
+  kTwins,
+  kSectionCount = kTwins
 };
+constexpr std::uint32_t kVersion1Sections = kAdj;  // version 1 ended at ADJ
 const char* section_name(std::uint32_t id) {
   static const char* names[] = {"?",      "META",  "SKELETON", "CAMERA",      "CHANNELS", "POSITIONS",
-                                "IMAGES", "STATS", "COARSE",   "ADJ_OFFSETS", "ADJ"};
+                                "IMAGES", "STATS", "COARSE",   "ADJ_OFFSETS", "ADJ",      "PARTS",
+                                "TWINS"};
   return id <= kSectionCount ? names[id] : "?";
 }
 
@@ -109,8 +113,13 @@ Result<Graph> make_graph(const GraphContents& c) {
   if (c.canonical.width % kCoarseBlock || c.canonical.height % kCoarseBlock ||
       c.canonical.width <= 0 || c.canonical.height <= 0)
     return Error{"canonical size must be a positive multiple of 4 in both directions"};
-  if (c.channels.size() != n * ch || c.positions.size() != n * j * 3 || c.images.size() != n * px)
+  if (c.channels.size() != n * ch || c.positions.size() != n * j * 3 || c.images.size() != n * px ||
+      (!c.parts.empty() && c.parts.size() != n * px) || (!c.twins.empty() && c.twins.size() != 2 * n))
     return Error{"graph contents have inconsistent sizes"};
+  for (std::uint8_t l : c.parts)
+    if (l >= kPartLabelCount) return Error{"part label " + std::to_string(l) + " out of range"};
+  for (std::uint32_t t : c.twins)
+    if (t >= n) return Error{"twin node " + std::to_string(t) + " out of range"};
   if (c.meta.tpose_node >= n) return Error{"T-pose node out of range"};
 
   const std::size_t stride = (px + 31) / 32 * 32;
@@ -169,6 +178,18 @@ Result<Graph> make_graph(const GraphContents& c) {
     off += static_cast<std::uint32_t>(c.adjacency[i].size());
   }
   sec[kAdjOffsets].put(off);
+  {
+    std::vector<std::uint8_t> packed(stride / 2);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::fill(packed.begin(), packed.end(), std::uint8_t{0});
+      if (!c.parts.empty())
+        for (std::size_t k = 0; k < px; ++k)
+          packed[k / 2] |= static_cast<std::uint8_t>(c.parts[i * px + k] << (k & 1 ? 4 : 0));
+      sec[kParts].bytes(packed.data(), packed.size());
+      for (std::size_t k = 0; k < 2; ++k)
+        sec[kTwins].put(c.twins.empty() ? static_cast<std::uint32_t>(i) : c.twins[2 * i + k]);
+    }
+  }
 
   Writer file;
   file.out.resize(kHeaderSize, 0);
@@ -240,15 +261,16 @@ Status Graph::parse(const std::string& name) {
   std::uint32_t version = 0, bom = 0, nsec = 0, reserved = 0;
   std::uint64_t fsize = 0, crc = 0;
   h.get(version), h.get(bom), h.get(fsize), h.get(nsec), h.get(reserved), h.get(crc);
-  if (p[7] != kMagic[7] || version != kGraphVersion)
+  if (p[7] != kMagic[7] || (version != kGraphVersion && version != 1))
     return fail(name, "graph file version " + std::to_string(version) + ", this program reads version " +
-                          std::to_string(kGraphVersion) + "; rebuild it with `posegraph build`");
+                          std::to_string(kGraphVersion) + " (and 1); rebuild it with `posegraph build`");
   if (bom != kByteOrderMark) return fail(name, "byte-order mark is wrong (file is not little-endian?)");
   if (fsize != size_)
     return fail(name, "truncated or extended: header says " + std::to_string(fsize) + " bytes, file has " +
                           std::to_string(size_));
   if (crc32(p + kHeaderSize, size_ - kHeaderSize) != crc) return fail(name, "checksum mismatch (corrupt file)");
-  if (nsec != kSectionCount) return fail(name, "unexpected section count " + std::to_string(nsec));
+  const std::uint32_t want_sections = version == 1 ? kVersion1Sections : kSectionCount;
+  if (nsec != want_sections) return fail(name, "unexpected section count " + std::to_string(nsec));
 
   struct Sec {
     std::uint64_t off = 0, size = 0;
@@ -259,7 +281,7 @@ Status Graph::parse(const std::string& name) {
     std::uint32_t id = 0, res = 0;
     Sec s;
     if (!t.get(id) || !t.get(res) || !t.get(s.off) || !t.get(s.size)) return fail(name, "section table truncated");
-    if (id == 0 || id > kSectionCount) return fail(name, "unknown section id " + std::to_string(id));
+    if (id == 0 || id > want_sections) return fail(name, "unknown section id " + std::to_string(id));
     if (s.off % kAlign || s.off > size_ || s.size > size_ - s.off)
       return fail(name, std::string("section ") + section_name(id) + " lies outside the file");
     secs[id] = s;
@@ -363,6 +385,18 @@ Status Graph::parse(const std::string& name) {
     for (std::uint32_t c = 0; c < ch; ++c)
       if (!std::isfinite(channels_[std::size_t{i} * ch + c]))
         return fail(name, "node " + std::to_string(i) + " has a non-finite channel value");
+  parts_ = nullptr, twins_ = nullptr;
+  if (version == 1) return {};
+  if (Status s = need(kParts, N * (stride / 2)); !s) return s;
+  if (Status s = need(kTwins, N * 8); !s) return s;
+  const std::uint8_t* parts = p + secs[kParts].off;
+  for (std::uint64_t k = 0; k < N * (stride / 2); ++k)
+    if ((parts[k] & 15) >= kPartLabelCount || (parts[k] >> 4) >= kPartLabelCount)
+      return fail(name, "PARTS: node " + std::to_string(k / (stride / 2)) + " has an invalid part label");
+  const auto* twins = reinterpret_cast<const std::uint32_t*>(p + secs[kTwins].off);
+  for (std::uint64_t k = 0; k < 2 * N; ++k)
+    if (twins[k] >= n) return fail(name, "TWINS: node " + std::to_string(k / 2) + " names an invalid twin");
+  parts_ = parts, twins_ = twins;
   return {};
 }
 

@@ -3,14 +3,16 @@
 // with a single read and used in place (structure-of-arrays, 64-byte aligned sections, so the
 // matcher streams node images and statistics without any per-frame decoding).
 //
-// File layout (version 1, all integers little-endian, see docs/graph-format.md):
+// File layout (version 2, all integers little-endian, see docs/graph-format.md):
 //   header (64 bytes): magic "PSGRAPH1", u32 version, u32 byte-order mark 0x01020304,
 //     u64 file size, u32 section count, u32 reserved, u64 CRC-32 of bytes [64, size),
 //     then 24 reserved bytes
 //   section table: per section {u32 id, u32 reserved, u64 offset, u64 size}
 //   sections: META, SKELETON, CAMERA, CHANNELS (N x C float32), POSITIONS (N x J x 3 float32),
 //     IMAGES (N x stride uint8), STATS (N x NodeStats), COARSE (N x coarse uint16),
-//     ADJ_OFFSETS ((N + 1) x uint32), ADJ ((2 E) x uint32)
+//     ADJ_OFFSETS ((N + 1) x uint32), ADJ ((2 E) x uint32), PARTS (N x stride / 2 bytes, 4-bit
+//     part labels), TWINS (N x 2 uint32: heading twin, mirror twin). Version-1 files (no PARTS,
+//     no TWINS) still load: no part labels, every node its own twin.
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -23,10 +25,11 @@
 #include "algo/core/result.h"
 #include "algo/core/units.h"
 #include "algo/graph/node_stats.h"
+#include "algo/graph/part_labels.h"
 
 namespace posegraph {
 
-inline constexpr std::uint32_t kGraphVersion = 1;
+inline constexpr std::uint32_t kGraphVersion = 2;
 struct GraphMeta {
   double scale = kCmuMetresPerUnit;  // metres per BVH unit of the skeleton
   double fps = 30;          // rate the postures were sampled at
@@ -76,6 +79,23 @@ class Graph {
   std::span<const std::uint32_t> neighbours(int node) const {
     return {adj_.data() + adj_off_[node], adj_off_[node + 1] - adj_off_[node]};
   }
+  // Part labels (PartLabel, part_labels.h) of the node's canonical pixels, two a byte: pixel k
+  // is the low nibble of byte k / 2 when k is even, the high nibble when odd. All None when the
+  // file has no part labels (version 1).
+  bool has_parts() const { return parts_ != nullptr; }
+  const std::uint8_t* parts(int node) const {
+    return parts_ ? parts_ + static_cast<std::size_t>(node) * (stride_ / 2) : nullptr;
+  }
+  PartLabel part(int node, int pixel) const {
+    if (!parts_) return PartLabel::None;
+    const std::uint8_t b = parts(node)[pixel / 2];
+    return static_cast<PartLabel>(pixel & 1 ? b >> 4 : b & 15);
+  }
+  // The node nearest the same posture turned 180 degrees about the vertical, and the node
+  // nearest its mirror image in depth (reflected through the vertical plane across the camera's
+  // line of sight, left and right swapped: the posture that casts the same silhouette).
+  std::uint32_t heading_twin(int node) const { return twins_ ? twins_[2 * node] : static_cast<std::uint32_t>(node); }
+  std::uint32_t mirror_twin(int node) const { return twins_ ? twins_[2 * node + 1] : static_cast<std::uint32_t>(node); }
   std::span<const std::uint32_t> adjacency_offsets() const { return adj_off_; }
   std::span<const std::uint32_t> adjacency() const { return adj_; }
   std::size_t bytes_per_node() const;  // file bytes divided by nodes
@@ -100,6 +120,8 @@ class Graph {
   const std::uint8_t* images_ = nullptr;
   const NodeStats* stats_ = nullptr;
   const std::uint16_t* coarse_ = nullptr;
+  const std::uint8_t* parts_ = nullptr;
+  const std::uint32_t* twins_ = nullptr;
   std::span<const std::uint32_t> adj_off_, adj_;
 };
 
@@ -112,6 +134,8 @@ struct GraphContents {
   std::vector<float> channels;               // N x C
   std::vector<float> positions;              // N x J x 3
   std::vector<std::uint8_t> images;          // N x pixels (quantised distance images)
+  std::vector<std::uint8_t> parts;           // N x pixels PartLabel values, or empty (all None)
+  std::vector<std::uint32_t> twins;          // N x 2 (heading, mirror), or empty (themselves)
   std::vector<std::vector<std::uint32_t>> adjacency;
 };
 

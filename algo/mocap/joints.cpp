@@ -1,6 +1,7 @@
 #include "algo/mocap/joints.h"
 
 #include <array>
+#include <cstring>
 #include <cctype>
 #include <string>
 
@@ -190,6 +191,34 @@ std::vector<int> major_joints(const Skeleton& skel) {
           first_joint(lab, Role::UpperArm, kRight), first_joint(lab, Role::ForeArm, kLeft),
           first_joint(lab, Role::ForeArm, kRight), first_joint(lab, Role::Hand, kLeft),
           first_joint(lab, Role::Hand, kRight)};
+}
+
+std::vector<int> mirror_joints(const Skeleton& skel) {
+  const std::size_t n = skel.joints.size();
+  std::vector<int> out(n);
+  auto find = [&](const std::string& name) {
+    for (std::size_t j = 0; j < n; ++j)
+      if (skel.joints[j].name == name) return static_cast<int>(j);
+    return -1;
+  };
+  auto swapped = [](std::string s) {
+    static const std::pair<const char*, const char*> words[] = {
+        {"Left", "Right"}, {"left", "right"}, {"LEFT", "RIGHT"}, {"Right", "Left"}, {"right", "left"}, {"RIGHT", "LEFT"}};
+    for (const auto& [a, b] : words)
+      if (const auto at = s.find(a); at != std::string::npos) return s.replace(at, std::strlen(a), b);
+    const auto upper = [](char c) { return c >= 'A' && c <= 'Z'; };
+    if (s.size() > 1 && (s[0] == 'L' || s[0] == 'R') && upper(s[1])) return s[0] = s[0] == 'L' ? 'R' : 'L', s;
+    if (s.size() > 2 && (s[0] == 'l' || s[0] == 'r') && s[1] == '_') return s[0] = s[0] == 'l' ? 'r' : 'l', s;
+    if (s.size() > 2 && (s.back() == 'l' || s.back() == 'r') && s[s.size() - 2] == '_')
+      return s.back() = s.back() == 'l' ? 'r' : 'l', s;
+    return std::string{};
+  };
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::string other = swapped(skel.joints[j].name);
+    const int k = other.empty() ? -1 : find(other);
+    out[j] = k >= 0 ? k : static_cast<int>(j);
+  }
+  return out;
 }
 
 }  // namespace posegraph

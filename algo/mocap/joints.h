@@ -48,6 +48,10 @@ std::vector<JointLabel> label_joints(const Skeleton& skel);
 // The first joint with this role and side, or -1.
 int first_joint(std::span<const JointLabel> labels, JointRole role, JointSide side);
 
+// Each joint's left/right counterpart by name ("LeftArm" <-> "RightArm", "LHipJoint" <->
+// "RHipJoint", "l_knee" <-> "r_knee"); a joint without one (the spine) is its own.
+std::vector<int> mirror_joints(const Skeleton& skel);
+
 // The major joints MPJPE is measured over, in this order: hips (thighs) L/R, knees L/R, ankles
 // L/R, spine, neck, head, shoulders (upper arms) L/R, elbows L/R, wrists L/R; -1 where the
 // skeleton lacks one.

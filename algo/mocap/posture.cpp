@@ -1,5 +1,7 @@
 #include "algo/mocap/posture.h"
 
+#include "algo/mocap/joints.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -102,6 +104,34 @@ std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
       }
   for (auto& a : adj) std::sort(a.begin(), a.end());
   return adj;
+}
+
+std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const int> nodes, Vec3 view_dir) {
+  const std::size_t m = nodes.size(), d = static_cast<std::size_t>(set.dims), nj = d / 3;
+  const std::vector<int> partner = mirror_joints(set.skeleton);
+  view_dir.y = 0;
+  const Vec3 v = norm(view_dir) > 0 ? normalized(view_dir) : Vec3{0, 0, 1};
+  std::vector<float> turned(d), mirrored(d);
+  std::vector<std::uint32_t> out(2 * m);
+  for (std::size_t i = 0; i < m; ++i) {
+    const auto p = set.vec(nodes[i]);
+    for (std::size_t j = 0; j < nj; ++j) {
+      const Vec3 q{p[3 * j], p[3 * j + 1], p[3 * j + 2]};
+      turned[3 * j] = -p[3 * j], turned[3 * j + 1] = p[3 * j + 1], turned[3 * j + 2] = -p[3 * j + 2];
+      const Vec3 r = q - v * (2 * dot(q, v));
+      const std::size_t k = static_cast<std::size_t>(partner[j]);
+      mirrored[3 * k] = static_cast<float>(r.x), mirrored[3 * k + 1] = static_cast<float>(r.y);
+      mirrored[3 * k + 2] = static_cast<float>(r.z);
+    }
+    float bt = std::numeric_limits<float>::infinity(), bm = bt;
+    for (std::size_t k = 0; k < m; ++k) {
+      const float* q = set.vec(nodes[k]).data();
+      const float dt = sq_dist(turned.data(), q, set.dims), dm = sq_dist(mirrored.data(), q, set.dims);
+      if (dt < bt) bt = dt, out[2 * i] = static_cast<std::uint32_t>(k);
+      if (dm < bm) bm = dm, out[2 * i + 1] = static_cast<std::uint32_t>(k);
+    }
+  }
+  return out;
 }
 
 int find_tpose(const PostureSet& set) {

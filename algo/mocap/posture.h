@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "algo/core/geometry.h"
 #include "algo/mocap/bvh.h"
 #include "algo/core/units.h"
 
@@ -57,6 +58,14 @@ std::vector<int> thin_postures(const PostureSet& set, double threshold, int firs
 std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
                                                         std::span<const int> nodes,
                                                         double threshold);
+
+// Heading and mirror twins of every node (in node order, two per node): the node whose posture
+// is nearest the node's posture turned 180 degrees about the vertical, and the node nearest its
+// reflection through the vertical plane along `view_dir` (the camera's line of sight) with left
+// and right joints swapped. That reflection casts the same silhouette (a body facing the camera
+// and one facing away; which leg is nearer the camera from the side), which is why the tracker
+// keeps both twins among its candidates. A node may be its own twin.
+std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const int> nodes, Vec3 view_dir);
 
 // The posture closest to the skeleton's zero-rotation pose (the T-pose in CMU data).
 int find_tpose(const PostureSet& set);

@@ -46,7 +46,22 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   c.channels.resize(n * ch);
   c.positions.resize(n * static_cast<std::size_t>(set.dims));
   c.images.resize(n * px);
+  c.parts.resize(n * px);
   c.adjacency = std::move(adj);
+  if (progress) progress("twins", 0, 1);
+  c.twins = posture_twins(set, nodes, cam.look_at - cam.position);
+  if (progress) progress("twins", 1, 1);
+  // A node and its twins are adjacent, so that a path can change heading at any frame.
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::uint32_t t = c.twins[2 * i + k];
+      if (t == i) continue;
+      for (auto [a, b] : {std::pair{i, static_cast<std::size_t>(t)}, std::pair{static_cast<std::size_t>(t), i}}) {
+        auto& l = c.adjacency[a];
+        const auto at = std::lower_bound(l.begin(), l.end(), static_cast<std::uint32_t>(b));
+        if (at == l.end() || *at != b) l.insert(at, static_cast<std::uint32_t>(b));
+      }
+    }
   std::vector<float> fimg(n * px);
   for (std::size_t i = 0; i < n; ++i) {
     const auto chan = set.chan(nodes[i]);
@@ -63,15 +78,22 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   auto worker = [&] {
     SilhouetteRenderer renderer(model, cam);
     SilhouetteEncoder enc(opt.canonical, cam.width, cam.height);
-    Image8 mask(cam.width, cam.height, 1);
+    Image8 mask(cam.width, cam.height, 1), parts(cam.width, cam.height, 1);
     std::vector<Vec3> pts(2 * set.skeleton.joints.size());
     std::vector<double> frame(ch);
     for (std::size_t i; (i = next++) < n;) {
       for (std::size_t k = 0; k < ch; ++k) frame[k] = c.channels[i * ch + k];
       pose_points(set.skeleton, frame, opt.scale, pts);
-      renderer.render(pts, mask);
+      renderer.render(pts, mask, &parts);
       const Rect box = mask_bounds(mask);
       if (!enc.encode(mask, box, {fimg.data() + i * px, px}, {c.images.data() + i * px, px})) failed = true;
+      if (!box.empty())
+        for (int y = 0; y < opt.canonical.height; ++y) {
+          const std::uint8_t* row = parts.row(box.y + canonical_source(y, box.height, opt.canonical.height));
+          for (int x = 0; x < opt.canonical.width; ++x)
+            c.parts[i * px + static_cast<std::size_t>(y * opt.canonical.width + x)] = static_cast<std::uint8_t>(
+                part_label_of(row[box.x + canonical_source(x, box.width, opt.canonical.width)]));
+        }
       ++done;
     }
   };

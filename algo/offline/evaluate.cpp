@@ -1,11 +1,14 @@
 #include "algo/offline/evaluate.h"
 
 #include "algo/mocap/joints.h"
+#include "algo/vision/colour.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <cstdio>
+#include <cstdlib>
 
 namespace posegraph {
 
@@ -94,7 +97,9 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   sil.mask = Image8(cam.width, cam.height, 1);
   const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
   std::vector<std::uint8_t> q(nf * px);
-  std::vector<char> person(nf);
+  std::vector<char> person(nf), coloured(nf);
+  const std::size_t cs = static_cast<std::size_t>(4 * colour_sample_count(g.canonical()));
+  std::vector<std::uint8_t> colours(nf * cs);
   std::vector<float> f(px);
   ClipEval r;
   r.name = name;
@@ -102,6 +107,7 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   for (std::size_t i = 0; i < nf; ++i) {
     const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen, eval_yaw(opt, i, nf));
     person[i] = seg.segment(bgr.view_bgr(), sil) && enc.encode(sil.mask, sil.box, f, {q.data() + i * px, px});
+    coloured[i] = person[i] && sample_colours(bgr.view_bgr(), sil.mask, sil.box, g.canonical(), {colours.data() + i * cs, cs});
     r.no_person += person[i] ? 0 : 1;
   }
 
@@ -118,7 +124,9 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
     for (std::size_t i = 0; i < nf; ++i) {
       const std::span<const std::uint8_t> in =
           person[i] ? std::span<const std::uint8_t>(q.data() + i * px, px) : std::span<const std::uint8_t>();
-      if (t.push(in, o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
+      const std::span<const std::uint8_t> col =
+          coloured[i] ? std::span<const std::uint8_t>(colours.data() + i * cs, cs) : std::span<const std::uint8_t>();
+      if (t.push(in, o, col)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
     }
     while (t.flush(o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
     double s = 0;
@@ -131,6 +139,11 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   greedy.lag = 0;
   r.greedy_mm = run(greedy, other);
   r.heading_wrong = heading_wrong(path_nodes);
+  if (std::getenv("PG_DEBUG_HEADING")) {
+    for (std::size_t i = 0; i < nf; ++i)
+      std::fprintf(stderr, "%s %zu node %u dyaw %.0f\n", name.c_str(), i, path_nodes[i],
+                   rad2deg(angle_diff(posture_heading(&nodes[path_nodes[i] * m]), posture_heading(&truth[i * m]))));
+  }
   r.greedy_heading_wrong = heading_wrong(other);
   TrackerOptions global = opt.tracker;
   global.mode = TrackMode::Global;

@@ -322,14 +322,14 @@ void SilhouetteRenderer::render(std::span<const Vec3> points, Image8& mask, Imag
     Vec3 fwd = cross(points[fg.shoulder_l] - points[fg.shoulder_r], up);
     fwd = normalized(fwd - up * dot(fwd, up));
     if (norm(fwd) > 0.5) {
-      face_centre = (h0 + h1) * 0.5 + fwd * (0.35 * fg.radius) - up * (0.15 * norm(h1 - h0));
+      face_centre = (h0 + h1) * 0.5 + fwd * (0.25 * fg.radius) - up * (0.2 * norm(h1 - h0));
       has_face = true;
     }
   }
   auto draw_face = [&] {
     double x = 0, y = 0, d = 0;
     if (!proj_.project(face_centre, x, y, d)) return;
-    const double r = 0.6 * fg.radius * f / d;
+    const double r = 0.8 * fg.radius * f / d;
     fill_capsule(x, y, r, x, y, r, mask, parts, static_cast<std::uint8_t>(kFace + 1), true);
   };
 

@@ -3,5 +3,6 @@
 posegraph_add_library(posegraph_track
   path.cpp
   tracker.cpp
+  appearance.cpp
   frame_pipeline.cpp
   DEPS posegraph_match posegraph_vision)

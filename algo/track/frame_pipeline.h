@@ -31,6 +31,7 @@ class FramePipeline {
   bool person() const { return person_; }
   std::span<const float> canonical_float() const { return f_; }
   std::span<const std::uint8_t> canonical_q() const { return q_; }
+  std::span<const std::uint8_t> colours() const { return colours_; }
   Tracker& tracker() { return tracker_; }
 
  private:
@@ -40,6 +41,7 @@ class FramePipeline {
   Silhouette sil_;
   std::vector<float> f_;
   std::vector<std::uint8_t> q_;
+  std::vector<std::uint8_t> colours_;
   bool person_ = false;
 };
 

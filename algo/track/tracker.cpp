@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "algo/vision/colour.h"
+
 namespace posegraph {
 
 const char* track_status_name(TrackStatus s) {
@@ -22,6 +24,7 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       lag_(opt.mode == TrackMode::Global ? 0 : std::max(0, opt.lag)),
       matcher_(g),
       selector_(g.node_count(), std::max(0, opt.lag) + 1, g.node_count()),
+      app_(g, opt.appearance),
       ring_(static_cast<std::size_t>(lag_ + 1)),
       cand_(static_cast<std::size_t>(n_)),
       seeds_(static_cast<std::size_t>(n_)),
@@ -31,7 +34,11 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       views_(static_cast<std::size_t>(lag_ + 1)),
       path_(static_cast<std::size_t>(lag_ + 1)),
       ends_(static_cast<std::size_t>(n_)) {
-  for (Slot& s : ring_) s.states.resize(static_cast<std::size_t>(n_));
+  for (Slot& s : ring_) {
+    s.states.resize(static_cast<std::size_t>(n_));
+    s.ncc.resize(static_cast<std::size_t>(n_));
+    s.colours.resize(static_cast<std::size_t>(4 * colour_sample_count(g.canonical())));
+  }
   reset(opt.start_node);
 }
 
@@ -40,6 +47,7 @@ void Tracker::reset(int node) noexcept {
   head_ = filled_ = 0;
   low_run_ = research_left_ = no_person_run_ = 0;
   free_start_ = false;
+  app_.reset();
   seeds_[0] = static_cast<std::uint32_t>(committed_);
   ends_[0] = {0, static_cast<std::uint32_t>(committed_)};
   seed_count_ = 1;
@@ -64,6 +72,16 @@ void Tracker::candidates_for_new_frame(bool all) noexcept {
   };
   add(static_cast<std::uint32_t>(committed_));
   for (int i = 0; i < seed_count_; ++i) add(seeds_[static_cast<std::size_t>(i)]);
+  if (opt_.twins) {
+    // Which way the person faces is not known from the silhouette: the twins of every
+    // hypothesis are candidates too (and their neighbourhoods, below).
+    const int base = nf;
+    for (int i = 0; i < base; ++i) {
+      const int v = static_cast<int>(frontier_[static_cast<std::size_t>(i)]);
+      add(g_.heading_twin(v));
+      add(g_.mirror_twin(v));
+    }
+  }
   int begin = 0;
   for (int h = 0; h < opt_.hops; ++h) {
     const int end = nf;
@@ -74,7 +92,7 @@ void Tracker::candidates_for_new_frame(bool all) noexcept {
   std::sort(cand_.begin(), cand_.begin() + cand_count_);
 }
 
-bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept {
+bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out, std::span<const std::uint8_t> colours) noexcept {
   ++counters_.frames;
   if (filled_ == lag_ + 1) {  // cannot happen: commit() pops before the window overflows
     head_ = (head_ + 1) % (lag_ + 1), --filled_;
@@ -96,6 +114,31 @@ bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept {
     const Score margin = opt_.mode == TrackMode::Trimmed ? opt_.margin : 2 * kScoreOne;
     s.count = matcher_.score_candidates({cand_.data(), static_cast<std::size_t>(cand_count_)}, margin,
                                         s.states, &counters_.cascade);
+    for (int i = 0; i < s.count; ++i) s.ncc[static_cast<std::size_t>(i)] = s.states[static_cast<std::size_t>(i)].score;
+    s.has_colours = colours.size() == s.colours.size();
+    s.penalised = false;
+    if (s.has_colours) {
+      std::copy(colours.begin(), colours.end(), s.colours.begin());
+      // Learn from the newest frame's best match when it is confident (only heading-independent
+      // pixels are learned, so a wrong heading here teaches nothing wrong).
+      int best = -1;
+      for (int i = 0; i < s.count; ++i)
+        if (best < 0 || s.ncc[static_cast<std::size_t>(i)] > s.ncc[static_cast<std::size_t>(best)]) best = i;
+      if (best >= 0 && s.ncc[static_cast<std::size_t>(best)] >= opt_.lost_score && !s.searching)
+        app_.learn(static_cast<int>(s.states[static_cast<std::size_t>(best)].node), colours);
+      // Frames already in the window when the model becomes ready are scored now.
+      if (app_.ready())
+        for (int k = 0; k <= filled_; ++k) {
+          Slot& w = k == filled_ ? s : slot(k);
+          if (!w.has_colours || w.penalised) continue;
+          app_.prepare(w.colours);
+          for (int i = 0; i < w.count; ++i) {
+            Scored& st = w.states[static_cast<std::size_t>(i)];
+            st.score = w.ncc[static_cast<std::size_t>(i)] - app_.penalty(static_cast<int>(st.node));
+          }
+          w.penalised = true;
+        }
+    }
     if (research_left_ > 0) --research_left_;
   } else {
     // No person: the previous frame's states (or the committed node) carry over at a neutral
@@ -108,6 +151,8 @@ bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept {
       s.states[0] = {static_cast<std::uint32_t>(committed_), 0};
       s.count = 1;
     }
+    std::fill(s.ncc.begin(), s.ncc.begin() + s.count, 0);
+    s.has_colours = s.penalised = false;
   }
   ++filled_;
   if (filled_ < lag_ + 1) {
@@ -162,7 +207,7 @@ bool Tracker::commit(TrackOutput& out) noexcept {
   out.node = static_cast<std::uint32_t>(committed_);
   out.score = 0;
   for (int i = 0; i < first.count; ++i)
-    if (first.states[static_cast<std::size_t>(i)].node == out.node) out.score = first.states[static_cast<std::size_t>(i)].score;
+    if (first.states[static_cast<std::size_t>(i)].node == out.node) out.score = first.ncc[static_cast<std::size_t>(i)];
   if (!first.person) {
     out.status = TrackStatus::NoPerson;
   } else if (first.searching) {

@@ -9,6 +9,7 @@
 
 #include "algo/graph/graph.h"
 #include "algo/match/matcher.h"
+#include "algo/track/appearance.h"
 #include "algo/track/path.h"
 
 namespace posegraph {
@@ -36,12 +37,14 @@ struct TrackerOptions {
   Score lost_score = kScoreOne * 85 / 100;  // confidence below this counts as lost
   int lost_frames = 8;               // ... for this many frames triggers a global re-search
   int start_node = -1;               // -1: the graph's T-pose node
+  bool twins = true;                 // candidates include the hypotheses' heading/mirror twins
+  AppearanceOptions appearance;      // the live colour model (weight 0: silhouette only)
 };
 
 struct TrackOutput {
   std::int64_t frame = -1;  // input frame index this output is for
   std::uint32_t node = 0;
-  Score score = 0;          // correlation of the node with that frame (the confidence)
+  Score score = 0;          // silhouette correlation of the node with that frame (the confidence)
   TrackStatus status = TrackStatus::Tracking;
   bool jumped = false;      // the path restarted (no reachable state), i.e. a discontinuity
 };
@@ -56,9 +59,10 @@ class Tracker {
   Tracker(const Graph& g, const TrackerOptions& opt);
 
   // One frame. `q` is the frame's quantised canonical distance image, or empty when no person
-  // was found. Returns true and fills `out` when a frame (the one `lag` frames back) is
-  // committed.
-  bool push(std::span<const std::uint8_t> q, TrackOutput& out) noexcept;
+  // was found; `colours` its colour samples (vision/colour.h), or empty (no appearance cue).
+  // Returns true and fills `out` when a frame (the one `lag` frames back) is committed.
+  bool push(std::span<const std::uint8_t> q, TrackOutput& out,
+            std::span<const std::uint8_t> colours = {}) noexcept;
   // At the end of a clip: commits the frames still in the window, one per call.
   bool flush(TrackOutput& out) noexcept;
   // Forget everything and start again from `node` (-1: T-pose); or search the whole graph.
@@ -69,10 +73,15 @@ class Tracker {
   const TrackerOptions& options() const { return opt_; }
   int lag() const { return lag_; }
   int node_count() const { return n_; }
+  const AppearanceModel& appearance() const { return app_; }
 
  private:
   struct Slot {
     std::vector<Scored> states;
+    std::vector<Score> ncc;              // the states' silhouette scores (before appearance)
+    std::vector<std::uint8_t> colours;   // the frame's colour samples, for learning at commit
+    bool has_colours = false;
+    bool penalised = false;              // appearance applied to the states' scores
     int count = 0;
     std::int64_t frame = 0;
     bool person = false;
@@ -89,6 +98,7 @@ class Tracker {
   int n_, lag_;
   Matcher matcher_;
   PathSelector selector_;
+  AppearanceModel app_;
   std::vector<Slot> ring_;
   int head_ = 0, filled_ = 0;
   std::int64_t next_frame_ = 0;

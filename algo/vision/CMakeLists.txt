@@ -4,5 +4,6 @@ posegraph_add_library(posegraph_vision
   camera_model.cpp
   segment.cpp
   encode.cpp
+  colour.cpp
   DEPS posegraph_core
   PRIVATE_DEPS PkgConfig::TOMLPP)

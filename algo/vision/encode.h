@@ -53,6 +53,13 @@ class SilhouetteEncoder {
 // pixels get 0. Exposed for tests; encode() uses it.
 void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uint16_t> out);
 
+// The source index nearest canonical index i when `box_len` source pixels map onto `canon_len`
+// canonical ones, pixel centres aligned as resize_bilinear aligns them. Used to sample part
+// labels (offline) and frame colours (live) on the canonical grid.
+inline int canonical_source(int i, int box_len, int canon_len) {
+  return (2 * i + 1) * box_len / (2 * canon_len);
+}
+
 // Bilinear resampling of a w x h float/uint16 grid onto dw x dh, aligning pixel centres.
 void resize_bilinear(std::span<const std::uint16_t> src, int w, int h, std::span<float> dst,
                      int dw, int dh);

@@ -1,0 +1,112 @@
+#include "algo/track/appearance.h"
+
+#include <algorithm>
+#include <cstdlib>
+
+#include "algo/vision/colour.h"
+
+namespace posegraph {
+
+AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
+    : g_(g),
+      opt_(opt),
+      gw_(g.canonical().width / kColourStep),
+      gh_(g.canonical().height / kColourStep),
+      samples_(gw_ * gh_),
+      cost_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
+      valid_(static_cast<std::size_t>(samples_)),
+      class_lut_(kPartLabelCount) {
+  for (int l = 0; l < kPartLabelCount; ++l)
+    class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
+  opt_.tolerance = std::max(1, opt_.tolerance);
+  reset();
+}
+
+void AppearanceModel::reset() noexcept {
+  frames_ = 0;
+  cls_ = {};
+}
+
+int AppearanceModel::sample_pixel(int s) const noexcept {
+  return (s / gw_) * kColourStep * g_.canonical().width + (s % gw_) * kColourStep;
+}
+
+void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
+  if (samples.size() < static_cast<std::size_t>(4 * samples_)) {
+    std::fill(valid_.begin(), valid_.end(), std::uint8_t{0});
+    return;
+  }
+  // The face is skin: until the face itself has been seen, it is costed against the forearms.
+  const ClassStat& face = cls_[static_cast<std::size_t>(AppearanceClass::Face)];
+  const ClassStat& skin = cls_[static_cast<std::size_t>(AppearanceClass::Skin)];
+  std::array<const ClassStat*, kAppearanceClassCount> ref{};
+  for (int c = 0; c < kAppearanceClassCount; ++c) ref[static_cast<std::size_t>(c)] = &cls_[static_cast<std::size_t>(c)];
+  if (face.frames == 0 && skin.frames > 0) ref[static_cast<std::size_t>(AppearanceClass::Face)] = &skin;
+  for (int s = 0; s < samples_; ++s) {
+    const std::uint8_t* x = samples.data() + 4 * s;
+    valid_[static_cast<std::size_t>(s)] = x[3];
+    std::uint8_t* cost = cost_.data() + static_cast<std::size_t>(s) * kAppearanceClassCount;
+    cost[0] = 0;
+    for (int c = 1; c < kAppearanceClassCount; ++c) {
+      const ClassStat& st = *ref[static_cast<std::size_t>(c)];
+      if (st.frames == 0) {
+        cost[c] = 128;  // never seen: neutral
+        continue;
+      }
+      const int d = std::abs((x[0] << 8) - st.mean[0]) / 2 + std::abs((x[1] << 8) - st.mean[1]) +
+                    std::abs((x[2] << 8) - st.mean[2]);
+      cost[c] = static_cast<std::uint8_t>(std::min(255, (d * 255 / opt_.tolerance) >> 8));
+    }
+  }
+}
+
+Score AppearanceModel::penalty(int node) const noexcept {
+  const std::uint8_t* parts = g_.parts(node);
+  if (!parts) return 0;
+  std::int32_t sum = 0, n = 0;
+  for (int s = 0; s < samples_; ++s) {
+    if (!valid_[static_cast<std::size_t>(s)]) continue;
+    const int p = sample_pixel(s);  // even: the low nibble
+    const int label = parts[p / 2] & 15;
+    if (label == 0) continue;
+    sum += cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + class_lut_[static_cast<std::size_t>(label)]];
+    ++n;
+  }
+  if (n == 0) return 0;
+  const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
+  return static_cast<Score>((mean_q15 * opt_.weight) >> 15);
+}
+
+void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noexcept {
+  if (!g_.has_parts() || samples.size() < static_cast<std::size_t>(4 * samples_)) return;
+  const std::uint8_t* a = g_.parts(node);
+  const std::uint8_t* b = g_.parts(static_cast<int>(g_.mirror_twin(node)));
+  std::array<std::int64_t, kAppearanceClassCount * 3> sum{};
+  std::array<std::int32_t, kAppearanceClassCount> count{};
+  for (int s = 0; s < samples_; ++s) {
+    const std::uint8_t* x = samples.data() + 4 * s;
+    if (!x[3]) continue;
+    const int p = sample_pixel(s);
+    const int ca = class_lut_[static_cast<std::size_t>(a[p / 2] & 15)];
+    const int cb = class_lut_[static_cast<std::size_t>(b[p / 2] & 15)];
+    if (ca == 0 || ca != cb) continue;
+    for (int k = 0; k < 3; ++k) sum[static_cast<std::size_t>(3 * ca + k)] += x[k];
+    ++count[static_cast<std::size_t>(ca)];
+  }
+  for (int c = 1; c < kAppearanceClassCount; ++c) {
+    const std::int32_t n = count[static_cast<std::size_t>(c)];
+    if (n == 0) continue;
+    ClassStat& st = cls_[static_cast<std::size_t>(c)];
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t m = static_cast<std::int32_t>((sum[static_cast<std::size_t>(3 * c + k)] << 8) / n);
+      if (st.frames < opt_.warmup)
+        st.mean[k] = static_cast<std::int32_t>((static_cast<std::int64_t>(st.mean[k]) * st.frames + m) / (st.frames + 1));
+      else
+        st.mean[k] += (m - st.mean[k]) / (1 << opt_.rate_shift);
+    }
+    ++st.frames;
+  }
+  ++frames_;
+}
+
+}  // namespace posegraph

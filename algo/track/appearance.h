@@ -1,0 +1,64 @@
+#pragma once
+// The live appearance model: this person's colours per body part, learned while tracking, and
+// each candidate node's appearance penalty from the colours under its part labels.
+//
+// Colours are fixed-point (Y, Cb, Cr) samples on the canonical grid (vision/colour.h). One
+// statistic per appearance class (part_labels.h: face, hair, shirt, sleeve, skin, trousers,
+// shoes; left and right share one). It learns only from confidently matched committed frames,
+// and only at pixels where the committed node and its mirror twin (the posture with the same
+// silhouette, facing the other way) agree on the class: the pixels whose class does not
+// depend on the heading. A wrong heading therefore cannot teach it wrong face or hair colours.
+// The first `warmup` such frames set the statistics; later frames move them by 2^-rate_shift.
+// Fixed point throughout; no allocation after construction.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "algo/graph/graph.h"
+#include "algo/match/matcher.h"
+
+namespace posegraph {
+
+struct AppearanceOptions {
+  Score weight = kScoreOne;  // penalty weight (Q15; 0: appearance off)
+  int warmup = 5;            // confident frames before the model is used
+  int rate_shift = 5;        // refresh rate 1/32 per confident frame after the warm-up
+  int tolerance = 48;        // colour distance (|dY|/2 + |dCb| + |dCr|) that costs the most
+};
+
+class AppearanceModel {
+ public:
+  AppearanceModel(const Graph& g, const AppearanceOptions& opt);
+  void reset() noexcept;
+  bool ready() const noexcept { return frames_ >= opt_.warmup && opt_.weight > 0 && g_.has_parts(); }
+  int frames_learned() const noexcept { return frames_; }
+
+  // Per frame, before penalty(): the frame's colour samples (4 bytes each).
+  void prepare(std::span<const std::uint8_t> samples) noexcept;
+  // Mean colour cost (Q15, 0 = every visible part matches) of the prepared frame under the
+  // node's part labels, times the weight.
+  Score penalty(int node) const noexcept;
+  // Learns from a confidently matched frame committed to `node`.
+  void learn(int node, std::span<const std::uint8_t> samples) noexcept;
+
+  // The learned mean (Y, Cb, Cr) of a class, Q8; count 0 when never seen.
+  struct ClassStat {
+    std::int32_t mean[3] = {0, 0, 0};
+    std::int32_t frames = 0;
+  };
+  const ClassStat& stat(AppearanceClass c) const { return cls_[static_cast<std::size_t>(c)]; }
+
+ private:
+  int sample_pixel(int s) const noexcept;  // canonical pixel index of sample s
+  const Graph& g_;
+  AppearanceOptions opt_;
+  int gw_, gh_, samples_;
+  int frames_ = 0;
+  std::array<ClassStat, kAppearanceClassCount> cls_{};
+  std::vector<std::uint8_t> cost_;       // samples x classes: 0..255, the prepared frame
+  std::vector<std::uint8_t> valid_;      // samples: the frame's silhouette covers it
+  std::vector<std::uint8_t> class_lut_;  // part label -> appearance class
+};
+
+}  // namespace posegraph
