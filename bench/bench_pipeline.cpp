@@ -220,6 +220,8 @@ void BM_FramePipeline(benchmark::State& st) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = static_cast<int>(st.range(0));
+  if (st.range(1) == 0) po.tracker.appearance.weight = 0;  // silhouette only
+  po.tracker.twins = st.range(2) != 0;
   FramePipeline p(f.graph, po);
   TrackOutput o;
   std::size_t i = 0;
@@ -227,7 +229,13 @@ void BM_FramePipeline(benchmark::State& st) {
     benchmark::DoNotOptimize(p.process(f.frames[i++ % f.frames.size()].view_bgr(), o));
   }
 }
-BENCHMARK(BM_FramePipeline)->ArgName("lag")->Arg(12)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FramePipeline)
+    ->ArgNames({"lag", "appearance", "twins"})
+    ->Args({12, 1, 1})
+    ->Args({0, 1, 1})
+    ->Args({12, 0, 0})  // as before issue 9: no colour cue, no twins among the candidates
+    ->Args({0, 0, 0})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -127,3 +127,75 @@ TEST(GraphFile, MakeGraphRejectsInconsistentContents) {
   c.adjacency[0].push_back(0);  // self loop
   EXPECT_FALSE(make_graph(c).ok());
 }
+
+namespace {
+std::uint32_t test_crc32(const std::uint8_t* p, std::size_t n) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= p[i];
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+  }
+  return c ^ 0xFFFFFFFFu;
+}
+}  // namespace
+
+TEST(GraphFile, PartLabelsAndTwinsRoundTrip) {
+  GraphContents c = test::small_contents(6, {8, 12});
+  const std::size_t px = 96;
+  c.parts.resize(6 * px);
+  for (std::size_t k = 0; k < c.parts.size(); ++k) c.parts[k] = static_cast<std::uint8_t>((k * 7 + k / px) % kPartLabelCount);
+  for (std::uint32_t i = 0; i < 6; ++i) c.twins.push_back((i + 3) % 6), c.twins.push_back(5 - i);
+  auto g = make_graph(c);
+  ASSERT_TRUE(g.ok()) << g.error();
+  auto back = Graph::from_bytes({g->bytes().begin(), g->bytes().end()}, "parts.pgraph");
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_TRUE(back->has_parts());
+  for (int i = 0; i < 6; ++i) {
+    for (int k = 0; k < static_cast<int>(px); ++k)
+      ASSERT_EQ(static_cast<int>(back->part(i, k)), c.parts[static_cast<std::size_t>(i) * px + static_cast<std::size_t>(k)]) << i << " " << k;
+    EXPECT_EQ(back->heading_twin(i), static_cast<std::uint32_t>((i + 3) % 6));
+    EXPECT_EQ(back->mirror_twin(i), static_cast<std::uint32_t>(5 - i));
+  }
+  // Out-of-range labels and twins are refused when building.
+  GraphContents bad = c;
+  bad.parts[5] = kPartLabelCount;
+  EXPECT_FALSE(make_graph(bad).ok());
+  bad = c;
+  bad.twins[3] = 6;
+  EXPECT_FALSE(make_graph(bad).ok());
+}
+
+TEST(GraphFile, ReadsVersionOneFiles) {
+  // A version-1 file is this format without the PARTS and TWINS sections.
+  const GraphContents c = test::small_contents(5, {8, 12});
+  auto g = make_graph(c);
+  ASSERT_TRUE(g.ok()) << g.error();
+  std::vector<std::uint8_t> b(g->bytes().begin(), g->bytes().end());
+  std::uint64_t parts_at = 0;
+  std::memcpy(&parts_at, b.data() + 64 + 10 * 24 + 8, 8);  // section 11's offset
+  ASSERT_GT(parts_at, 64u);
+  b.resize(parts_at);
+  const std::uint32_t v1 = 1, nsec = 10;
+  const std::uint64_t size = b.size();
+  std::memcpy(b.data() + 8, &v1, 4);
+  std::memcpy(b.data() + 16, &size, 8);
+  std::memcpy(b.data() + 24, &nsec, 4);
+  std::memset(b.data() + 64 + 10 * 24, 0, 2 * 24);
+  const std::uint64_t crc = test_crc32(b.data() + 64, b.size() - 64);
+  std::memcpy(b.data() + 32, &crc, 8);
+  auto old = Graph::from_bytes(b, "v1.pgraph");
+  ASSERT_TRUE(old.ok()) << old.error();
+  EXPECT_FALSE(old->has_parts());
+  EXPECT_EQ(old->part(2, 5), PartLabel::None);
+  EXPECT_EQ(old->heading_twin(3), 3u);
+  EXPECT_EQ(old->mirror_twin(3), 3u);
+  EXPECT_EQ(old->node_count(), 5);
+  // But a version-1 header with version-2 sections is refused.
+  std::vector<std::uint8_t> mixed(g->bytes().begin(), g->bytes().end());
+  std::memcpy(mixed.data() + 8, &v1, 4);
+  const std::uint64_t crc2 = test_crc32(mixed.data() + 64, mixed.size() - 64);
+  std::memcpy(mixed.data() + 32, &crc2, 8);
+  auto m = Graph::from_bytes(mixed, "mixed.pgraph");
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().find("section count"), std::string::npos) << m.error();
+}

@@ -7,8 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <cstdio>
-#include <cstdlib>
 
 namespace posegraph {
 
@@ -139,11 +137,6 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   greedy.lag = 0;
   r.greedy_mm = run(greedy, other);
   r.heading_wrong = heading_wrong(path_nodes);
-  if (std::getenv("PG_DEBUG_HEADING")) {
-    for (std::size_t i = 0; i < nf; ++i)
-      std::fprintf(stderr, "%s %zu node %u dyaw %.0f\n", name.c_str(), i, path_nodes[i],
-                   rad2deg(angle_diff(posture_heading(&nodes[path_nodes[i] * m]), posture_heading(&truth[i * m]))));
-  }
   r.greedy_heading_wrong = heading_wrong(other);
   TrackerOptions global = opt.tracker;
   global.mode = TrackMode::Global;

@@ -6,6 +6,10 @@
 #include "algo/vision/colour.h"
 
 namespace posegraph {
+namespace {
+// The head's samples count this many times: they are few, and they alone tell front from back.
+constexpr int kHeadWeight = 4;
+}  // namespace
 
 AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
     : g_(g),
@@ -69,8 +73,10 @@ Score AppearanceModel::penalty(int node) const noexcept {
     const int p = sample_pixel(s);  // even: the low nibble
     const int label = parts[p / 2] & 15;
     if (label == 0) continue;
-    sum += cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + class_lut_[static_cast<std::size_t>(label)]];
-    ++n;
+    const int c = class_lut_[static_cast<std::size_t>(label)];
+    const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? kHeadWeight : 1;
+    sum += w * cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
+    n += w;
   }
   if (n == 0) return 0;
   const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
