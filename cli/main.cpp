@@ -601,6 +601,10 @@ int main(int argc, char** argv) {
   build->add_option("--edge-threshold", ba.opt.edge_threshold, "Edge threshold, metres")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  build->add_option("--max-degree", ba.opt.max_degree,
+                    "Keep each node's k nearest neighbours within the edge threshold, plus temporal edges (0: all)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   build->add_option("--canonical", ba.canonical, "Canonical distance-image size WxH")->capture_default_str();
   build->add_option("--threads", ba.opt.threads, "Rendering threads (0: all cores)")->capture_default_str();
 

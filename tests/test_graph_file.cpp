@@ -141,7 +141,7 @@ std::uint32_t test_crc32(const std::uint8_t* p, std::size_t n) {
 
 TEST(GraphFile, PartLabelsAndTwinsRoundTrip) {
   GraphContents c = test::small_contents(6, {8, 12});
-  const std::size_t px = 96;
+  const std::size_t px = 24;  // the 4 x 6 colour-sample grid of an 8 x 12 canonical image
   c.parts.resize(6 * px);
   for (std::size_t k = 0; k < c.parts.size(); ++k) c.parts[k] = static_cast<std::uint8_t>((k * 7 + k / px) % kPartLabelCount);
   for (std::uint32_t i = 0; i < 6; ++i) c.twins.push_back((i + 3) % 6), c.twins.push_back(5 - i);

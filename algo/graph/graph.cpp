@@ -114,7 +114,7 @@ Result<Graph> make_graph(const GraphContents& c) {
       c.canonical.width <= 0 || c.canonical.height <= 0)
     return Error{"canonical size must be a positive multiple of 4 in both directions"};
   if (c.channels.size() != n * ch || c.positions.size() != n * j * 3 || c.images.size() != n * px ||
-      (!c.parts.empty() && c.parts.size() != n * px) || (!c.twins.empty() && c.twins.size() != 2 * n))
+      (!c.parts.empty() && c.parts.size() != n * static_cast<std::size_t>(colour_sample_count(c.canonical))) || (!c.twins.empty() && c.twins.size() != 2 * n))
     return Error{"graph contents have inconsistent sizes"};
   for (std::uint8_t l : c.parts)
     if (l >= kPartLabelCount) return Error{"part label " + std::to_string(l) + " out of range"};
@@ -179,12 +179,13 @@ Result<Graph> make_graph(const GraphContents& c) {
   }
   sec[kAdjOffsets].put(off);
   {
-    std::vector<std::uint8_t> packed(stride / 2);
+    const std::size_t ns = static_cast<std::size_t>(colour_sample_count(c.canonical));
+    std::vector<std::uint8_t> packed((ns + 1) / 2);
     for (std::size_t i = 0; i < n; ++i) {
       std::fill(packed.begin(), packed.end(), std::uint8_t{0});
       if (!c.parts.empty())
-        for (std::size_t k = 0; k < px; ++k)
-          packed[k / 2] |= static_cast<std::uint8_t>(c.parts[i * px + k] << (k & 1 ? 4 : 0));
+        for (std::size_t k = 0; k < ns; ++k)
+          packed[k / 2] |= static_cast<std::uint8_t>(c.parts[i * ns + k] << (k & 1 ? 4 : 0));
       sec[kParts].bytes(packed.data(), packed.size());
       for (std::size_t k = 0; k < 2; ++k)
         sec[kTwins].put(c.twins.empty() ? static_cast<std::uint32_t>(i) : c.twins[2 * i + k]);
@@ -387,12 +388,13 @@ Status Graph::parse(const std::string& name) {
         return fail(name, "node " + std::to_string(i) + " has a non-finite channel value");
   parts_ = nullptr, twins_ = nullptr;
   if (version == 1) return {};
-  if (Status s = need(kParts, N * (stride / 2)); !s) return s;
+  const std::uint64_t pstride = static_cast<std::uint64_t>(parts_stride());
+  if (Status s = need(kParts, N * pstride); !s) return s;
   if (Status s = need(kTwins, N * 8); !s) return s;
   const std::uint8_t* parts = p + secs[kParts].off;
-  for (std::uint64_t k = 0; k < N * (stride / 2); ++k)
+  for (std::uint64_t k = 0; k < N * pstride; ++k)
     if ((parts[k] & 15) >= kPartLabelCount || (parts[k] >> 4) >= kPartLabelCount)
-      return fail(name, "PARTS: node " + std::to_string(k / (stride / 2)) + " has an invalid part label");
+      return fail(name, "PARTS: node " + std::to_string(k / pstride) + " has an invalid part label");
   const auto* twins = reinterpret_cast<const std::uint32_t*>(p + secs[kTwins].off);
   for (std::uint64_t k = 0; k < 2 * N; ++k)
     if (twins[k] >= n) return fail(name, "TWINS: node " + std::to_string(k / 2) + " names an invalid twin");

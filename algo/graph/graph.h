@@ -10,8 +10,8 @@
 //   section table: per section {u32 id, u32 reserved, u64 offset, u64 size}
 //   sections: META, SKELETON, CAMERA, CHANNELS (N x C float32), POSITIONS (N x J x 3 float32),
 //     IMAGES (N x stride uint8), STATS (N x NodeStats), COARSE (N x coarse uint16),
-//     ADJ_OFFSETS ((N + 1) x uint32), ADJ ((2 E) x uint32), PARTS (N x stride / 2 bytes, 4-bit
-//     part labels), TWINS (N x 2 uint32: heading twin, mirror twin). Version-1 files (no PARTS,
+//     ADJ_OFFSETS ((N + 1) x uint32), ADJ ((2 E) x uint32), PARTS (N x parts stride bytes, 4-bit
+//     part labels on the colour-sample grid), TWINS (N x 2 uint32: heading twin, mirror twin). Version-1 files (no PARTS,
 //     no TWINS) still load: no part labels, every node its own twin.
 #include <cstdint>
 #include <functional>
@@ -21,6 +21,7 @@
 
 #include "algo/mocap/bvh.h"
 #include "algo/vision/camera_model.h"
+#include "algo/vision/colour.h"
 #include "algo/vision/encode.h"
 #include "algo/core/result.h"
 #include "algo/core/units.h"
@@ -79,17 +80,20 @@ class Graph {
   std::span<const std::uint32_t> neighbours(int node) const {
     return {adj_.data() + adj_off_[node], adj_off_[node + 1] - adj_off_[node]};
   }
-  // Part labels (PartLabel, part_labels.h) of the node's canonical pixels, two a byte: pixel k
-  // is the low nibble of byte k / 2 when k is even, the high nibble when odd. All None when the
-  // file has no part labels (version 1).
+  // Part labels (PartLabel, part_labels.h) on the colour-sample grid (every kColourStep-th
+  // canonical pixel in both directions, vision/colour.h: the pixels the appearance model
+  // reads), two a byte: sample k is the low nibble of byte k / 2 when k is even, the high
+  // nibble when odd. Absent (all None) in version-1 files.
   bool has_parts() const { return parts_ != nullptr; }
+  int part_samples() const { return colour_sample_count(canon_); }
+  int parts_stride() const { return (part_samples() + 1) / 2; }
   const std::uint8_t* parts(int node) const {
-    return parts_ ? parts_ + static_cast<std::size_t>(node) * (stride_ / 2) : nullptr;
+    return parts_ ? parts_ + static_cast<std::size_t>(node) * parts_stride() : nullptr;
   }
-  PartLabel part(int node, int pixel) const {
+  PartLabel part(int node, int sample) const {
     if (!parts_) return PartLabel::None;
-    const std::uint8_t b = parts(node)[pixel / 2];
-    return static_cast<PartLabel>(pixel & 1 ? b >> 4 : b & 15);
+    const std::uint8_t b = parts(node)[sample / 2];
+    return static_cast<PartLabel>(sample & 1 ? b >> 4 : b & 15);
   }
   // The node nearest the same posture turned 180 degrees about the vertical, and the node
   // nearest its mirror image in depth (reflected through the vertical plane across the camera's
@@ -134,7 +138,7 @@ struct GraphContents {
   std::vector<float> channels;               // N x C
   std::vector<float> positions;              // N x J x 3
   std::vector<std::uint8_t> images;          // N x pixels (quantised distance images)
-  std::vector<std::uint8_t> parts;           // N x pixels PartLabel values, or empty (all None)
+  std::vector<std::uint8_t> parts;           // N x colour samples PartLabel values, or empty
   std::vector<std::uint32_t> twins;          // N x 2 (heading, mirror), or empty (themselves)
   std::vector<std::vector<std::uint32_t>> adjacency;
 };

@@ -134,6 +134,41 @@ std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const 
   return out;
 }
 
+void bound_degree(const PostureSet& set, std::span<const int> nodes, int k,
+                  std::vector<std::vector<std::uint32_t>>& adj) {
+  const std::size_t m = nodes.size();
+  std::vector<std::vector<std::uint32_t>> out(m);
+  auto link = [&](std::uint32_t a, std::uint32_t b) {
+    if (a == b) return;
+    out[a].push_back(b), out[b].push_back(a);
+  };
+  std::vector<std::pair<float, std::uint32_t>> near;
+  for (std::size_t i = 0; i < m; ++i) {
+    near.clear();
+    for (std::uint32_t j : adj[i]) near.emplace_back(sq_dist(set.vec(nodes[i]).data(), set.vec(nodes[j]).data(), set.dims), j);
+    const std::size_t keep = std::min(near.size(), static_cast<std::size_t>(std::max(k, 0)));
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(keep), near.end());
+    for (std::size_t t = 0; t < keep; ++t) link(static_cast<std::uint32_t>(i), near[t].second);
+  }
+  // Temporal edges: every posture's nearest node, consecutive postures of one clip linked.
+  std::uint32_t prev = 0;
+  for (int p = 0; p < set.size(); ++p) {
+    float best = std::numeric_limits<float>::infinity();
+    std::uint32_t node = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const float d = sq_dist(set.vec(p).data(), set.vec(nodes[i]).data(), set.dims);
+      if (d < best) best = d, node = static_cast<std::uint32_t>(i);
+    }
+    if (p > 0 && set.clip[static_cast<std::size_t>(p)] == set.clip[static_cast<std::size_t>(p - 1)]) link(prev, node);
+    prev = node;
+  }
+  for (auto& l : out) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+  }
+  adj = std::move(out);
+}
+
 int find_tpose(const PostureSet& set) {
   if (set.size() == 0) return -1;
   std::vector<double> zero(static_cast<std::size_t>(set.skeleton.channel_count), 0.0);

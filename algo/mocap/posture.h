@@ -67,6 +67,13 @@ std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
 // keeps both twins among its candidates. A node may be its own twin.
 std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const int> nodes, Vec3 view_dir);
 
+// Bounds the degree of threshold edges (adjacency as threshold_edges returns it): each node
+// keeps its `k` nearest neighbours (an edge stays when either end keeps it, so a degree may
+// exceed k where many nodes pick the same one), then adds temporal edges: between the nodes
+// nearest two consecutive postures of the same source clip, as motion graphs do.
+void bound_degree(const PostureSet& set, std::span<const int> nodes, int k,
+                  std::vector<std::vector<std::uint32_t>>& adj);
+
 // The posture closest to the skeleton's zero-rotation pose (the T-pose in CMU data).
 int find_tpose(const PostureSet& set);
 

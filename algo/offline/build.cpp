@@ -8,6 +8,7 @@
 #include "algo/mocap/posture.h"
 #include "algo/offline/clip_renderer.h"
 #include "algo/offline/render.h"
+#include "algo/vision/colour.h"
 #include "algo/vision/segment.h"
 
 namespace posegraph {
@@ -28,6 +29,7 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   });
   if (progress) progress("edges", 0, 1);
   auto adj = threshold_edges(set, nodes, opt.edge_threshold);
+  if (opt.max_degree > 0) bound_degree(set, nodes, opt.max_degree, adj);
   if (progress) progress("edges", 1, 1);
 
   GraphContents c;
@@ -46,7 +48,9 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   c.channels.resize(n * ch);
   c.positions.resize(n * static_cast<std::size_t>(set.dims));
   c.images.resize(n * px);
-  c.parts.resize(n * px);
+  const int gw = opt.canonical.width / kColourStep, gh = opt.canonical.height / kColourStep;
+  const std::size_t ns = static_cast<std::size_t>(gw * gh);
+  c.parts.resize(n * ns);
   c.adjacency = std::move(adj);
   if (progress) progress("twins", 0, 1);
   c.twins = posture_twins(set, nodes, cam.look_at - cam.position);
@@ -88,11 +92,11 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
       const Rect box = mask_bounds(mask);
       if (!enc.encode(mask, box, {fimg.data() + i * px, px}, {c.images.data() + i * px, px})) failed = true;
       if (!box.empty())
-        for (int y = 0; y < opt.canonical.height; ++y) {
-          const std::uint8_t* row = parts.row(box.y + canonical_source(y, box.height, opt.canonical.height));
-          for (int x = 0; x < opt.canonical.width; ++x)
-            c.parts[i * px + static_cast<std::size_t>(y * opt.canonical.width + x)] = static_cast<std::uint8_t>(
-                part_label_of(row[box.x + canonical_source(x, box.width, opt.canonical.width)]));
+        for (int y = 0; y < gh; ++y) {  // the colour-sample grid (vision/colour.h)
+          const std::uint8_t* row = parts.row(box.y + canonical_source(y * kColourStep, box.height, opt.canonical.height));
+          for (int x = 0; x < gw; ++x)
+            c.parts[i * ns + static_cast<std::size_t>(y * gw + x)] = static_cast<std::uint8_t>(
+                part_label_of(row[box.x + canonical_source(x * kColourStep, box.width, opt.canonical.width)]));
         }
       ++done;
     }

@@ -20,6 +20,7 @@ struct BuildOptions {
   double fps = 30;              // postures are sampled at this rate (<= 0: every frame)
   double node_threshold = 0.55;  // metres, over the whole posture vector (~1,400 nodes from CMU)
   double edge_threshold = 1.2;
+  int max_degree = 0;  // > 0: the k nearest within the edge threshold plus temporal edges
   CanonicalSize canonical{32, 48};
   int threads = 0;  // 0: hardware concurrency
 };

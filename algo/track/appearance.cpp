@@ -31,10 +31,6 @@ void AppearanceModel::reset() noexcept {
   cls_ = {};
 }
 
-int AppearanceModel::sample_pixel(int s) const noexcept {
-  return (s / gw_) * kColourStep * g_.canonical().width + (s % gw_) * kColourStep;
-}
-
 void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
   if (samples.size() < static_cast<std::size_t>(4 * samples_)) {
     std::fill(valid_.begin(), valid_.end(), std::uint8_t{0});
@@ -70,8 +66,7 @@ Score AppearanceModel::penalty(int node) const noexcept {
   std::int32_t sum = 0, n = 0;
   for (int s = 0; s < samples_; ++s) {
     if (!valid_[static_cast<std::size_t>(s)]) continue;
-    const int p = sample_pixel(s);  // even: the low nibble
-    const int label = parts[p / 2] & 15;
+    const int label = (s & 1 ? parts[s / 2] >> 4 : parts[s / 2]) & 15;
     if (label == 0) continue;
     const int c = class_lut_[static_cast<std::size_t>(label)];
     const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? kHeadWeight : 1;
@@ -92,9 +87,9 @@ void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noe
   for (int s = 0; s < samples_; ++s) {
     const std::uint8_t* x = samples.data() + 4 * s;
     if (!x[3]) continue;
-    const int p = sample_pixel(s);
-    const int ca = class_lut_[static_cast<std::size_t>(a[p / 2] & 15)];
-    const int cb = class_lut_[static_cast<std::size_t>(b[p / 2] & 15)];
+    const int sh = s & 1 ? 4 : 0;
+    const int ca = class_lut_[static_cast<std::size_t>((a[s / 2] >> sh) & 15)];
+    const int cb = class_lut_[static_cast<std::size_t>((b[s / 2] >> sh) & 15)];
     if (ca == 0 || ca != cb) continue;
     for (int k = 0; k < 3; ++k) sum[static_cast<std::size_t>(3 * ca + k)] += x[k];
     ++count[static_cast<std::size_t>(ca)];

@@ -50,7 +50,6 @@ class AppearanceModel {
   const ClassStat& stat(AppearanceClass c) const { return cls_[static_cast<std::size_t>(c)]; }
 
  private:
-  int sample_pixel(int s) const noexcept;  // canonical pixel index of sample s
   const Graph& g_;
   AppearanceOptions opt_;
   int gw_, gh_, samples_;
