@@ -27,6 +27,7 @@ ModbusServerConfig modbus_config(const DaemonConfig& cfg, int joint_count) {
   mc.allow = cfg.allow;
   mc.max_clients = cfg.max_clients;
   mc.idle_timeout_ms = cfg.idle_timeout_ms;
+  mc.evict_idle_ms = cfg.evict_idle_ms;
   mc.allow_writes = cfg.allow_writes;
   mc.layout.joint_count = joint_count;
   mc.layout.floats = cfg.floats;
@@ -45,6 +46,8 @@ Status Daemon::start() {
                                              control_);
     if (Status s = modbus_->start(); !s) return s;
   }
+  if (!cfg_.frames_log.empty())
+    if (Status s = frame_log_.open(cfg_.frames_log); !s) return s;
   if (parts_.gpio && parts_.gpio->open() != 0) {
     gpio_fault_ = true;
     log(LogLevel::Error, "gpio", "%s (continuing without status lines)", parts_.gpio->message().c_str());
@@ -77,6 +80,7 @@ void Daemon::stop() {
   if (capture_.joinable()) capture_.join();
   if (vision_.joinable()) vision_.join();
   if (modbus_thread_.joinable()) modbus_thread_.join();
+  frame_log_.close();
   if (parts_.gpio && !gpio_fault_) parts_.gpio->close();
   started_ = false;
   log(LogLevel::Info, "daemon", "stopped");

@@ -2,10 +2,12 @@
 // the graph, and assembles the daemon from the backends backends.cpp makes; everything else
 // receives its parts by reference.
 #include <signal.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <memory>
 #include <string>
 
@@ -69,6 +71,8 @@ int run(const Loaded& l, sigset_t& sigs) {
   return 0;
 }
 
+void stop_during_startup(int) { _exit(0); }
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -90,22 +94,40 @@ int main(int argc, char** argv) {
   const bool check = !check_config.empty();
   if (check) config = check_config;
 
-  // Signals are taken synchronously by the main thread; every thread started later inherits
-  // the mask. Modbus peers that vanish must not kill us with SIGPIPE.
+  // Modbus peers that vanish must not kill us with SIGPIPE.
+  signal(SIGPIPE, SIG_IGN);
+  // While loading (a large graph, a slow disk) SIGTERM/SIGINT end the process at once with the
+  // documented clean-stop code; loading writes nothing, so there is nothing to undo.
+  signal(SIGTERM, stop_during_startup);
+  signal(SIGINT, stop_during_startup);
+  Loaded l;
+  try {
+    if (int rc = load(config, l); rc) return rc;
+  } catch (const std::exception& e) {  // out of memory; every other failure is a Result
+    std::fprintf(stderr, "posegraphd: %s: cannot load: %s\n", config.c_str(), e.what());
+    return 1;
+  }
+  // From here on signals are taken synchronously by the main thread; every thread started
+  // later inherits the mask.
   sigset_t sigs;
   sigemptyset(&sigs);
   sigaddset(&sigs, SIGTERM);
   sigaddset(&sigs, SIGINT);
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-
-  Loaded l;
-  if (int rc = load(config, l); rc) return rc;
   if (check) {
     std::printf("%s: OK (graph %s: %d nodes; camera %s %dx%d; modbus %s:%d unit %d%s)\n", config.c_str(),
                 l.cfg.graph_path.c_str(), l.graph.node_count(), l.cfg.camera_backend.c_str(), l.cfg.width,
                 l.cfg.height, l.cfg.modbus_bind.c_str(), l.cfg.modbus_port, l.cfg.unit_id,
                 l.cfg.modbus_enabled ? "" : " (disabled)");
+    // The camera opened and closed again: what it negotiates (format, size, stride, frame
+    // rate), or why it is not available now (not a configuration error).
+    const hal::SystemClock clock;
+    const auto camera = make_camera(l.cfg, clock);
+    if (camera->start(camera_config(l.cfg)) != hal::CameraStatus::Ok)
+      std::printf("camera: not available now: %s\n", camera->message().c_str());
+    else if (const hal::StreamInfo info = camera->stream_info(); !info.text.empty())
+      std::printf("camera: %s\n", info.text.c_str());
+    camera->stop();
     return 0;
   }
   LogLevel level = LogLevel::Info;

@@ -7,6 +7,7 @@
 
 #include "algo/track/frame_pipeline.h"
 #include "daemon/daemon.h"
+#include "daemon/modbus/server.h"
 #include "daemon/status_lines.h"
 #include "hal/log/log.h"
 
@@ -34,6 +35,7 @@ struct Daemon::Vision {
   TrackStatus last_status = TrackStatus::NoPerson;
   bool have_pose = false, announced_ready = false, input_level = false, any_processed = false;
   std::uint64_t last_processed = 0, last_watchdog = 0, last_status_note = 0;
+  std::uint64_t captured_at_note = 0, processed_at_note = 0;  // counts at the last STATUS note
   std::uint32_t sequence = 0;
 };
 
@@ -51,6 +53,7 @@ void Daemon::vision_loop() {
     if (f) process_frame(v, *f);
     const std::uint64_t now = parts_.clock.now_ns();
     const StatusWord w = publish_status(v, now);
+    if (f) frame_log_.write(v.snap, static_cast<int>(joints_.joints.size()));
     feed_watchdog(v, now);
     notify_status(v, now, w);
   }
@@ -145,13 +148,23 @@ void Daemon::feed_watchdog(Vision& v, std::uint64_t now) {
 // STATUS= for `systemctl status`, every few seconds.
 void Daemon::notify_status(Vision& v, std::uint64_t now, const StatusWord& w) {
   if (now - v.last_status_note < kStatusNotePeriodNs) return;
+  // The frame rates achieved since the last note: delivered by the camera, and tracked.
+  const std::uint64_t captured = captured_.load(), processed = processed_.load();
+  const double secs = v.last_status_note ? static_cast<double>(now - v.last_status_note) * 1e-9 : 0.0;
+  const double camera_fps = secs > 0 ? static_cast<double>(captured - v.captured_at_note) / secs : 0.0;
+  const double tracked_fps = secs > 0 ? static_cast<double>(processed - v.processed_at_note) / secs : 0.0;
+  v.captured_at_note = captured, v.processed_at_note = processed;
   char note[256];
   if (w.error != ErrorCode::None)
     std::snprintf(note, sizeof note, "STATUS=fault: %s", error_code_name(w.error));
   else
-    std::snprintf(note, sizeof note, "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped",
+    std::snprintf(note, sizeof note,
+                  "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped, camera %.1f fps, tracked %.1f fps, "
+                  "modbus %d clients %llu evicted",
                   (w.bits & kStatusTracking) ? "tracking" : (w.bits & kStatusNoPerson) ? "no person" : "searching",
-                  v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped);
+                  v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped, camera_fps, tracked_fps,
+                  modbus_ ? modbus_->counters().clients : 0,
+                  static_cast<unsigned long long>(modbus_ ? modbus_->counters().evicted : 0));
   parts_.notifier.notify(note);
   v.last_status_note = now;
 }

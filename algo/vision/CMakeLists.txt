@@ -6,4 +6,4 @@ posegraph_add_library(posegraph_vision
   encode.cpp
   colour.cpp
   DEPS posegraph_core
-  PRIVATE_DEPS PkgConfig::TOMLPP)
+  PRIVATE_DEPS posegraph_toml)

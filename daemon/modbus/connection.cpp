@@ -13,6 +13,21 @@ void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::
   }
   auto slot =
       std::find_if(clients.begin(), clients.end(), [](const Client& c) { return !c.fd.valid(); });
+  if (slot == clients.end() && cfg.evict_idle_ms > 0) {
+    // Full: evict the least recently active client, if it has been idle past the grace time.
+    auto lru = std::min_element(clients.begin(), clients.end(), [](const Client& a, const Client& b) {
+      return a.last_request < b.last_request;
+    });
+    const auto idle = std::chrono::duration_cast<std::chrono::milliseconds>(now - lru->last_request);
+    if (idle.count() >= cfg.evict_idle_ms) {
+      ++n_evicted;
+      if (log_ok(LogLevel::Warn))
+        log(LogLevel::Warn, "modbus", "evicted %s (no request for %lld ms) to make room for %s (max_clients %d)",
+            lru->peer, static_cast<long long>(idle.count()), peer, cfg.max_clients);
+      drop(*lru);
+      slot = lru;
+    }
+  }
   if (slot == clients.end()) {
     ++n_refused;
     if (log_ok(LogLevel::Warn))
@@ -22,6 +37,13 @@ void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::
   }
   const int one = 1;
   ::setsockopt(conn.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // replies go out at once
+  // Keepalive: a peer that vanished (power cut, reboot) is found within about a minute even
+  // when the idle timeout is long and no other client needs the slot.
+  const int idle_s = 30, interval_s = 10, probes = 3;
+  ::setsockopt(conn.get(), SOL_SOCKET, SO_KEEPALIVE, &one, sizeof one);
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPIDLE, &idle_s, sizeof idle_s);
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPINTVL, &interval_s, sizeof interval_s);
+  ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPCNT, &probes, sizeof probes);
   slot->fd = std::move(conn);
   slot->len = 0;
   slot->last_request = now;

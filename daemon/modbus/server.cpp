@@ -13,6 +13,8 @@ Status ModbusServer::Impl::start() {
   if (cfg.port != 0 && !ml::kPort.contains(cfg.port)) return out_of("port", cfg.port, ml::kPort);
   if (!ml::kUnitId.contains(cfg.unit_id)) return out_of("unit id", cfg.unit_id, ml::kUnitId);
   if (!ml::kMaxClients.contains(cfg.max_clients)) return out_of("max_clients", cfg.max_clients, ml::kMaxClients);
+  if (!ml::kEvictIdleMs.contains(cfg.evict_idle_ms))
+    return out_of("evict_idle_ms (0 = never evict)", cfg.evict_idle_ms, ml::kEvictIdleMs);
   if (!ml::kIdleTimeoutMs.contains(cfg.idle_timeout_ms))
     return out_of("idle_timeout_ms (a vanished PLC holds its slot)", cfg.idle_timeout_ms, ml::kIdleTimeoutMs);
   if (!ml::kFrameTimeoutMs.contains(cfg.frame_timeout_ms))
@@ -155,6 +157,7 @@ ModbusServer::Counters ModbusServer::counters() const {
   c.requests = impl_->n_requests.load();
   c.exceptions = impl_->n_exceptions.load();
   c.refused = impl_->n_refused.load();
+  c.evicted = impl_->n_evicted.load();
   c.timeouts = impl_->n_timeouts.load();
   c.garbage = impl_->n_garbage.load();
   c.accepted = impl_->n_accepted.load();

@@ -114,7 +114,7 @@ struct ModbusServer::Impl {
   modbus_mapping_t* map = nullptr;
   LogLimiter limiter{"modbus", kPeerLogLines, kPeerLogWindowNs};
 
-  std::atomic<std::uint64_t> n_requests{0}, n_exceptions{0}, n_refused{0}, n_timeouts{0},
+  std::atomic<std::uint64_t> n_requests{0}, n_exceptions{0}, n_refused{0}, n_evicted{0}, n_timeouts{0},
       n_garbage{0}, n_accepted{0}, n_send_failures{0};
   std::atomic<int> n_clients{0};
 };
