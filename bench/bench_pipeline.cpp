@@ -3,14 +3,18 @@
 //
 //   ./build/bench/bench_pipeline --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
-// Graph: $POSEGRAPH_BENCH_GRAPH if set, else built at start-up from the CMU clips in
-// $POSEGRAPH_MOCAP_DIR (or ../shared/mocap/train) at ~1,400 nodes, else from generated motions
-// (fewer nodes; the figure printed says how many).
+// Graph: built at start-up from the CMU clips in $POSEGRAPH_MOCAP_DIR (or ../shared/mocap/train)
+// at ~1,400 nodes, else from generated motions (fewer nodes; the figure printed says how many).
+// $POSEGRAPH_BENCH_GRAPHS (graph files separated by ':') adds BM_FramePipelineGraph/NAME: the
+// whole frame on each of those graphs, with and without the colour cues, in the same run
+// (the cost-against-density table of issue 9).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -220,8 +224,9 @@ void BM_FramePipeline(benchmark::State& st) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = static_cast<int>(st.range(0));
-  if (st.range(1) == 0) po.tracker.appearance.weight = 0;  // silhouette only
+  if (st.range(1) == 0) po.tracker.appearance.weight = po.tracker.appearance.facing_weight = 0;  // silhouette only
   po.tracker.twins = st.range(2) != 0;
+  if (!po.tracker.twins) po.tracker.turn_cost = 0;
   FramePipeline p(f.graph, po);
   TrackOutput o;
   std::size_t i = 0;
@@ -236,6 +241,50 @@ BENCHMARK(BM_FramePipeline)
     ->Args({12, 0, 0})  // as before issue 9: no colour cue, no twins among the candidates
     ->Args({0, 0, 0})
     ->Unit(benchmark::kMicrosecond);
+
+// The whole frame on other graphs ($POSEGRAPH_BENCH_GRAPHS), same frames, in the same run.
+void frame_pipeline_on(benchmark::State& st, const Graph& g, bool cues) {
+  Fixture& f = fixture();
+  PipelineOptions po;
+  po.tracker.lag = 12;
+  if (!cues) po.tracker.appearance.weight = po.tracker.appearance.facing_weight = 0, po.tracker.twins = false, po.tracker.turn_cost = 0;
+  FramePipeline p(g, po);
+  TrackOutput o;
+  std::size_t i = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(p.process(f.frames[i++ % f.frames.size()].view_bgr(), o));
+  }
+  const auto& c = p.tracker().counters().cascade;
+  st.counters["nodes"] = g.node_count();
+  st.counters["degree"] = 2.0 * g.edge_count() / g.node_count();
+  st.counters["cand/frame"] = static_cast<double>(c.candidates) / static_cast<double>(p.tracker().counters().frames);
+}
+
+const int kPerGraphBenchmarks = [] {
+  const char* env = std::getenv("POSEGRAPH_BENCH_GRAPHS");
+  if (!env || !*env) return 0;
+  static std::vector<std::unique_ptr<Graph>> graphs;
+  std::string list = env;
+  for (std::size_t at = 0; at <= list.size();) {
+    const std::size_t end = std::min(list.find(':', at), list.size());
+    const std::string path = list.substr(at, end - at);
+    at = end + 1;
+    if (path.empty()) continue;
+    auto g = Graph::load(path);
+    if (!g) {
+      std::fprintf(stderr, "bench: %s\n", g.error().c_str());
+      std::exit(1);
+    }
+    graphs.push_back(std::make_unique<Graph>(std::move(g).value()));
+    const Graph* gp = graphs.back().get();
+    const std::string name = fs::path(path).stem().string();
+    for (bool cues : {true, false})
+      benchmark::RegisterBenchmark(("BM_FramePipelineGraph/" + name + (cues ? "/cues" : "/silhouette")).c_str(),
+                                   [gp, cues](benchmark::State& st) { frame_pipeline_on(st, *gp, cues); })
+          ->Unit(benchmark::kMicrosecond);
+  }
+  return 0;
+}();
 
 }  // namespace
 

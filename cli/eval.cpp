@@ -69,7 +69,7 @@ struct EvalArgs {
   int lag = 12;
   double fps = 30;
   bool no_full = false;
-  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = 1;
+  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = 1, facing = 0, turn_cost = 0.25;
   unsigned colours = 0;
   bool no_twins = false;
 };
@@ -101,6 +101,8 @@ int run_eval(const EvalArgs& a) {
   opt.screen.palette = palette_from_seed(a.colours);
   opt.heading_deg = a.heading, opt.turn_deg = a.turn;
   opt.tracker.appearance.weight = static_cast<Score>(std::lround(a.appearance * kScoreOne));
+  opt.tracker.appearance.facing_weight = static_cast<Score>(std::lround(a.facing * kScoreOne));
+  opt.tracker.turn_cost = static_cast<Score>(std::lround(a.turn_cost * kScoreOne));
   opt.tracker.twins = !a.no_twins;
   std::string err;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
@@ -135,6 +137,12 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--turn", a->turn, "... and turn it by this many degrees more over one second mid-clip")
       ->capture_default_str();
   cmd->add_option("--appearance", a->appearance, "Weight of the colour cue against the silhouette (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 8.0));
+  cmd->add_option("--facing", a->facing, "Weight of the facing cue (skin or hair under the head labels; 0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 8.0));
+  cmd->add_option("--turn-cost", a->turn_cost, "What the path pays for turning round in one step (0: nothing)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 8.0));
   cmd->add_flag("--no-twins", a->no_twins, "Leave the hypotheses' heading and mirror twins out of the candidates");

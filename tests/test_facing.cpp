@@ -52,13 +52,15 @@ TEST(Facing, FaceShowsOnlyTowardsTheCamera) {
 
 namespace {
 
+// Held out of the graph: subjects 02, 07, 08 and 09 (measured on) and the tuning clips 06_01,
+// 06_10 and 06_14 (the turn cost and colour weights were chosen on those).
 bool held_out_subject(const std::string& base) {
-  for (const char* s : {"02_", "07_", "08_", "09_"})
+  for (const char* s : {"02_", "07_", "08_", "09_", "06_01", "06_10", "06_14"})
     if (base.rfind(s, 0) == 0) return true;
   return false;
 }
 
-// The graph without the held-out subjects 02, 07, 08 and 09 (built once).
+// The graph without the held-out subjects and the tuning clips (built once).
 const Graph& held_out_graph() {
   static const Graph g = [] {
     std::vector<Motion> train;
@@ -86,7 +88,11 @@ EvalOptions other_person(double heading = 0, double turn = 0, bool appearance = 
   o.build.girth = 1.15, o.build.limbs = 0.93;
   o.screen.palette = palette_from_seed(7);
   o.heading_deg = heading, o.turn_deg = turn;
-  if (!appearance) o.tracker.appearance.weight = 0, o.tracker.twins = false;
+  if (!appearance) {  // as before issue 9: silhouette only, no twins, turning round costs nothing
+    o.tracker.appearance.weight = o.tracker.appearance.facing_weight = 0;
+    o.tracker.twins = false;
+    o.tracker.turn_cost = 0;
+  }
   return o;
 }
 
@@ -98,7 +104,7 @@ ClipEval eval(const std::string& clip, const EvalOptions& o) {
   EXPECT_TRUE(r.ok()) << r.error();
   if (!r) return {};
   std::printf("  %-6s heading %4.0f turn %4.0f colour %d: path %6.1f greedy %6.1f global %6.1f oracle %6.1f single %6.1f mm, heading wrong %5.1f%%\n",
-              clip.c_str(), o.heading_deg, o.turn_deg, o.tracker.appearance.weight > 0, r->path_mm, r->greedy_mm,
+              clip.c_str(), o.heading_deg, o.turn_deg, o.tracker.twins, r->path_mm, r->greedy_mm,
               r->global_mm, r->oracle_mm, r->single_mm, 100.0 * r->heading_wrong / r->frames);
   return *r;
 }

@@ -118,3 +118,66 @@ TEST(PathSelection, StayingWinsTies) {
   ASSERT_TRUE(sel.best_path(g.view(), 1, views, path).valid);
   EXPECT_EQ(path[0], path[1]);
 }
+
+TEST(PathSelection, HeadingCostMatchesBruteForce) {
+  // Random headings (some a half turn apart) and a turn cost: the DP's total is the brute
+  // force's, and a path's total is its scores minus the cost of each turn it makes.
+  std::mt19937 rng(11);
+  int compared = 0, turned = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + trial % 5;
+    const int frames = 1 + trial % 5;
+    SmallGraph g = random_graph(n, 0.5, rng);
+    std::vector<std::uint8_t> heading(static_cast<std::size_t>(n));
+    std::uniform_int_distribution<int> yaw(0, 255);
+    for (auto& h : heading) h = static_cast<std::uint8_t>(yaw(rng));
+    const HeadingCost cost{heading, kScoreOne / 4};
+    std::uniform_int_distribution<int> score(-kScoreOne, kScoreOne);
+    std::vector<std::vector<Scored>> st(static_cast<std::size_t>(frames));
+    for (auto& f : st)
+      for (int v = 0; v < n; ++v) f.push_back({static_cast<std::uint32_t>(v), score(rng)});
+    std::vector<std::span<const Scored>> views(st.begin(), st.end());
+    const int start = trial % n;
+    PathSelector sel(n, frames, n);
+    std::vector<std::uint32_t> path(static_cast<std::size_t>(frames));
+    const PathResult r = sel.best_path(g.view(), start, views, path, cost);
+    ASSERT_TRUE(r.valid);
+    if (r.restarts) continue;
+    ++compared;
+    EXPECT_EQ(r.total, brute_force_best_total(g.view(), start, views, cost)) << "trial " << trial;
+    std::int64_t sum = 0;
+    std::uint32_t prev = static_cast<std::uint32_t>(start);
+    for (int k = 0; k < frames; ++k) {
+      for (const Scored& s : st[static_cast<std::size_t>(k)])
+        if (s.node == path[static_cast<std::size_t>(k)]) sum += s.score;
+      if (prev != path[static_cast<std::size_t>(k)] && HeadingCost::flipped(heading[prev], heading[path[static_cast<std::size_t>(k)]]))
+        sum -= cost.cost, ++turned;
+      prev = path[static_cast<std::size_t>(k)];
+    }
+    EXPECT_EQ(sum, r.total) << "trial " << trial;
+  }
+  EXPECT_GT(compared, 250);
+  EXPECT_GT(turned, 0);  // some best paths still turn
+}
+
+TEST(PathSelection, ATurnNeedsSupportOverSeveralFrames) {
+  // 0 and 1 are adjacent and face opposite ways. One frame favouring 1 does not pay for the
+  // turn; three frames that do, do.
+  SmallGraph g;
+  g.off = {0, 1, 2};
+  g.adj = {1, 0};
+  const std::vector<std::uint8_t> heading{0, 128};
+  const HeadingCost cost{heading, 1000};
+  auto frame = [](Score a, Score b) { return std::vector<Scored>{{0, a}, {1, b}}; };
+  std::vector<std::vector<Scored>> one{frame(0, 600), frame(0, 0), frame(0, 0)};
+  std::vector<std::vector<Scored>> three{frame(0, 600), frame(0, 600), frame(0, 600)};
+  PathSelector sel(2, 3, 2);
+  std::vector<std::uint32_t> path(3);
+  std::vector<std::span<const Scored>> v1(one.begin(), one.end()), v3(three.begin(), three.end());
+  ASSERT_TRUE(sel.best_path(g.view(), 0, v1, path, cost).valid);
+  EXPECT_EQ(path, (std::vector<std::uint32_t>{0, 0, 0}));
+  ASSERT_TRUE(sel.best_path(g.view(), 0, v1, path).valid);  // without the cost it turns
+  EXPECT_EQ(path[0], 1u);
+  ASSERT_TRUE(sel.best_path(g.view(), 0, v3, path, cost).valid);
+  EXPECT_EQ(path, (std::vector<std::uint32_t>{1, 1, 1}));
+}

@@ -71,6 +71,10 @@ TEST(TrackerGenerated, FeedingNodeImagesFollowsTheGraph) {
   }
   TrackerOptions to;
   to.lag = 6;
+  // The walk may jump to a node's heading twin in one frame (twins are adjacent); by default a
+  // path pays for turning round (TrackerOptions::turn_cost), so this exact-following check
+  // runs without that cost (PathSelection.ATurnNeedsSupportOverSeveralFrames covers it).
+  to.turn_cost = 0;
   Tracker t(g, to);
   std::vector<std::uint32_t> got;
   TrackOutput o;

@@ -1,6 +1,7 @@
 #include "algo/mocap/joints.h"
 
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <cctype>
 #include <string>
@@ -219,6 +220,26 @@ std::vector<int> mirror_joints(const Skeleton& skel) {
     out[j] = k >= 0 ? k : static_cast<int>(j);
   }
   return out;
+}
+
+double posture_heading(const Vec3* major) {
+  // hips L/R are major joints 0 and 1, shoulders L/R 9 and 10.
+  const Vec3 lat = (major[0] - major[1]) + (major[9] - major[10]);
+  return std::atan2(-lat.z, lat.x);
+}
+
+std::uint8_t posture_heading_256(const Skeleton& skel, std::span<const int> major, std::span<const float> posture) {
+  if (major.size() < 11 || posture.size() < 3 * skel.joints.size()) return 0;
+  for (int k : {0, 1, 9, 10})
+    if (major[static_cast<std::size_t>(k)] < 0) return 0;
+  std::array<Vec3, 11> m{};
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const int j = major[k];
+    if (j >= 0) m[k] = {posture[3 * static_cast<std::size_t>(j)], posture[3 * static_cast<std::size_t>(j) + 1],
+                        posture[3 * static_cast<std::size_t>(j) + 2]};
+  }
+  const double turns = posture_heading(m.data()) / (2 * kPi);
+  return static_cast<std::uint8_t>(static_cast<int>(std::lround(turns * 256)) & 255);
 }
 
 }  // namespace posegraph

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "algo/core/geometry.h"
 #include "algo/mocap/bvh.h"
 
 namespace posegraph {
@@ -56,5 +57,12 @@ std::vector<int> mirror_joints(const Skeleton& skel);
 // L/R, spine, neck, head, shoulders (upper arms) L/R, elbows L/R, wrists L/R; -1 where the
 // skeleton lacks one.
 std::vector<int> major_joints(const Skeleton& skel);
+
+// Heading of a posture given as the major joints (major_joints order, hips-relative): the angle
+// about the vertical of its left-right axis (hips and shoulders), radians.
+double posture_heading(const Vec3* major);
+// The same for a posture vector (3 floats a joint, every joint of `skel`, hips-relative), in
+// 1/256 turns (0 where the skeleton lacks hips or shoulders).
+std::uint8_t posture_heading_256(const Skeleton& skel, std::span<const int> major, std::span<const float> posture);
 
 }  // namespace posegraph

@@ -42,12 +42,6 @@ double eval_yaw(const EvalOptions& opt, std::size_t i, std::size_t n) {
   return opt.heading_deg + opt.turn_deg * u;
 }
 
-double posture_heading(const Vec3* major) {
-  // hips L/R are major joints 0 and 1, shoulders L/R 9 and 10.
-  const Vec3 lat = (major[0] - major[1]) + (major[9] - major[10]);
-  return std::atan2(-lat.z, lat.x);
-}
-
 Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::string& name, const EvalOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string& where = clip.source.empty() ? name : clip.source;  // for messages

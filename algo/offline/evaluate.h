@@ -25,9 +25,6 @@ struct EvalOptions {
 
 // The clip's yaw offset at frame i of n (EvalOptions::heading_deg and turn_deg), degrees.
 double eval_yaw(const EvalOptions& opt, std::size_t i, std::size_t n);
-// Heading of a posture given as the major joints (major_joints order, hips-relative): the angle
-// about the vertical of its left-right axis (hips and shoulders), radians.
-double posture_heading(const Vec3* major);
 
 struct ClipEval {
   std::string name;

@@ -9,6 +9,9 @@ namespace posegraph {
 namespace {
 // The head's samples count this many times: they are few, and they alone tell front from back.
 constexpr int kHeadWeight = 4;
+// The facing cue is the wrongly called head samples over at least this many: a node that shows
+// only one or two head samples gives that much less evidence, not a full-weight guess.
+constexpr int kFacingSamples = 8;
 }  // namespace
 
 AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
@@ -19,6 +22,7 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
       samples_(gw_ * gh_),
       cost_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
       valid_(static_cast<std::size_t>(samples_)),
+      skin_(static_cast<std::size_t>(samples_)),
       class_lut_(kPartLabelCount) {
   for (int l = 0; l < kPartLabelCount; ++l)
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
@@ -42,11 +46,21 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
   std::array<const ClassStat*, kAppearanceClassCount> ref{};
   for (int c = 0; c < kAppearanceClassCount; ++c) ref[static_cast<std::size_t>(c)] = &cls_[static_cast<std::size_t>(c)];
   if (face.frames == 0 && skin.frames > 0) ref[static_cast<std::size_t>(AppearanceClass::Face)] = &skin;
+  const ClassStat& hair = cls_[static_cast<std::size_t>(AppearanceClass::Hair)];
+  const ClassStat& skin_ref = *ref[static_cast<std::size_t>(AppearanceClass::Face)];
+  facing_ = opt_.facing_weight > 0 && hair.frames > 0 && skin_ref.frames > 0;
   for (int s = 0; s < samples_; ++s) {
     const std::uint8_t* x = samples.data() + 4 * s;
     valid_[static_cast<std::size_t>(s)] = x[3];
     std::uint8_t* cost = cost_.data() + static_cast<std::size_t>(s) * kAppearanceClassCount;
     cost[0] = 0;
+    if (facing_) {
+      auto dist = [&](const ClassStat& st) {
+        return std::abs((x[0] << 8) - st.mean[0]) / 2 + std::abs((x[1] << 8) - st.mean[1]) +
+               std::abs((x[2] << 8) - st.mean[2]);
+      };
+      skin_[static_cast<std::size_t>(s)] = dist(skin_ref) < dist(hair) ? 1 : 0;
+    }
     for (int c = 1; c < kAppearanceClassCount; ++c) {
       const ClassStat& st = *ref[static_cast<std::size_t>(c)];
       if (st.frames == 0) {
@@ -63,19 +77,24 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
 Score AppearanceModel::penalty(int node) const noexcept {
   const std::uint8_t* parts = g_.parts(node);
   if (!parts) return 0;
-  std::int32_t sum = 0, n = 0;
+  std::int32_t sum = 0, n = 0, head = 0, wrong = 0;
   for (int s = 0; s < samples_; ++s) {
     if (!valid_[static_cast<std::size_t>(s)]) continue;
     const int label = (s & 1 ? parts[s / 2] >> 4 : parts[s / 2]) & 15;
     if (label == 0) continue;
     const int c = class_lut_[static_cast<std::size_t>(label)];
+    if (facing_ && (label == static_cast<int>(PartLabel::Face) || label == static_cast<int>(PartLabel::Hair))) {
+      ++head;
+      wrong += skin_[static_cast<std::size_t>(s)] != (label == static_cast<int>(PartLabel::Face));
+    }
     const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? kHeadWeight : 1;
     sum += w * cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
     n += w;
   }
   if (n == 0) return 0;
   const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
-  return static_cast<Score>((mean_q15 * opt_.weight) >> 15);
+  const std::int64_t facing_q15 = static_cast<std::int64_t>(wrong) * kScoreOne / std::max(head, kFacingSamples);
+  return static_cast<Score>((mean_q15 * opt_.weight + facing_q15 * opt_.facing_weight) >> 15);
 }
 
 void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noexcept {

@@ -25,13 +25,21 @@ struct AppearanceOptions {
   int warmup = 5;            // confident frames before the model is used
   int rate_shift = 5;        // refresh rate 1/32 per confident frame after the warm-up
   int tolerance = 48;        // colour distance (|dY|/2 + |dCb| + |dCr|) that costs the most
+  // The facing cue: under a node's head labels (face, hair), each live sample is called skin
+  // or hair, whichever learned colour is nearer (face, else the forearms' skin; hair); the
+  // samples called wrongly over max(head samples, 8), times this weight (Q15), add to the
+  // penalty. It does not depend
+  // on how well other colours match, so it tells front from back on its own. Off by default:
+  // on the tuning split (06_01, 06_10, 06_14) it did not help beside the turn cost (issue 9 note).
+  Score facing_weight = 0;
 };
 
 class AppearanceModel {
  public:
   AppearanceModel(const Graph& g, const AppearanceOptions& opt);
   void reset() noexcept;
-  bool ready() const noexcept { return frames_ >= opt_.warmup && opt_.weight > 0 && g_.has_parts(); }
+  bool ready() const noexcept { return frames_ >= opt_.warmup && on() && g_.has_parts(); }
+  bool on() const noexcept { return opt_.weight > 0 || opt_.facing_weight > 0; }
   int frames_learned() const noexcept { return frames_; }
 
   // Per frame, before penalty(): the frame's colour samples (4 bytes each).
@@ -57,6 +65,8 @@ class AppearanceModel {
   std::array<ClassStat, kAppearanceClassCount> cls_{};
   std::vector<std::uint8_t> cost_;       // samples x classes: 0..255, the prepared frame
   std::vector<std::uint8_t> valid_;      // samples: the frame's silhouette covers it
+  std::vector<std::uint8_t> skin_;       // samples: 1 nearer skin than hair, 0 nearer hair
+  bool facing_ = false;                  // skin_ is meaningful (skin and hair both learned)
   std::vector<std::uint8_t> class_lut_;  // part label -> appearance class
 };
 

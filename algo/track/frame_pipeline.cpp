@@ -16,7 +16,7 @@ FramePipeline::FramePipeline(const Graph& g, const PipelineOptions& opt)
 
 bool FramePipeline::process(const FrameView& frame, TrackOutput& out) noexcept {
   person_ = seg_.segment(frame, sil_) && enc_.encode(sil_.mask, sil_.box, f_, q_);
-  const bool colour = person_ && tracker_.options().appearance.weight > 0 &&
+  const bool colour = person_ && tracker_.appearance().on() &&
                       sample_colours(frame, sil_.mask, sil_.box, enc_.size(), colours_);
   return tracker_.push(person_ ? std::span<const std::uint8_t>(q_) : std::span<const std::uint8_t>(), out,
                        colour ? std::span<const std::uint8_t>(colours_) : std::span<const std::uint8_t>());

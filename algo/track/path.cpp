@@ -21,8 +21,12 @@ PathSelector::PathSelector(int node_count, int max_frames, int max_states)
 
 PathResult PathSelector::best_path(const AdjacencyView& g, int start,
                                    std::span<const std::span<const Scored>> frames,
-                                   std::span<std::uint32_t> path_out) noexcept {
+                                   std::span<std::uint32_t> path_out, const HeadingCost& turn) noexcept {
   PathResult res;
+  const bool turns = turn.active() && static_cast<int>(turn.heading.size()) >= n_;
+  auto step_cost = [&](std::uint32_t a, std::uint32_t b) -> std::int64_t {
+    return turns && HeadingCost::flipped(turn.heading[a], turn.heading[b]) ? turn.cost : 0;
+  };
   const int nf = static_cast<int>(frames.size());
   if (nf == 0 || nf > max_frames_) return res;
   for (int k = 0; k < nf; ++k)
@@ -43,7 +47,8 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
     }
     for (std::size_t i = 0; i < st.size(); ++i) {
       const bool reach = start < 0 || (start < n_ && slot_[st[i].node] == 0);
-      f[i] = reach ? st[i].score : kUnreachable;
+      f[i] = reach ? st[i].score - (start >= 0 ? step_cost(static_cast<std::uint32_t>(start), st[i].node) : 0)
+                   : kUnreachable;
       b[i] = -1;
       any = any || reach;
     }
@@ -74,7 +79,8 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
       for (std::uint32_t u : g.neighbours(static_cast<int>(v))) {
         const std::int32_t s = slot_[u];
         if (s < 0 || fp[s] == kUnreachable) continue;
-        if (fp[s] > best || (fp[s] == best && arg_node != v && u < arg_node)) best = fp[s], arg = s, arg_node = u;
+        const std::int64_t val = fp[s] - step_cost(u, v);
+        if (val > best || (val == best && arg_node != v && u < arg_node)) best = val, arg = s, arg_node = u;
       }
       f[i] = arg >= 0 ? best + cur[i].score : kUnreachable;
       b[i] = arg;
@@ -126,26 +132,32 @@ bool in_closed_neighbourhood(const AdjacencyView& g, int u, int v) {
   return false;
 }
 
-void brute(const AdjacencyView& g, std::span<const std::span<const Scored>> frames, int k, int prev,
-           std::int64_t acc, std::int64_t& best) {
+std::int64_t turn_cost(const HeadingCost& t, int a, int b) {
+  if (!t.active() || a < 0 || a == b) return 0;
+  return HeadingCost::flipped(t.heading[static_cast<std::size_t>(a)], t.heading[static_cast<std::size_t>(b)]) ? t.cost : 0;
+}
+
+void brute(const AdjacencyView& g, std::span<const std::span<const Scored>> frames, const HeadingCost& t, int k,
+           int prev, std::int64_t acc, std::int64_t& best) {
   if (k == static_cast<int>(frames.size())) {
     best = std::max(best, acc);
     return;
   }
   for (const Scored& s : frames[k]) {
     const int v = static_cast<int>(s.node);
-    if (in_closed_neighbourhood(g, prev, v)) brute(g, frames, k + 1, v, acc + s.score, best);
+    if (in_closed_neighbourhood(g, prev, v)) brute(g, frames, t, k + 1, v, acc + s.score - turn_cost(t, prev, v), best);
   }
 }
 }  // namespace
 
 std::int64_t brute_force_best_total(const AdjacencyView& g, int start,
-                                    std::span<const std::span<const Scored>> frames) {
+                                    std::span<const std::span<const Scored>> frames, const HeadingCost& turn) {
   std::int64_t best = kUnreachable;
   if (frames.empty()) return best;
   // The first frame must be in the closed neighbourhood of start: same rule as a step.
   for (const Scored& s : frames[0])
-    if (in_closed_neighbourhood(g, start, static_cast<int>(s.node))) brute(g, frames, 1, static_cast<int>(s.node), s.score, best);
+    if (in_closed_neighbourhood(g, start, static_cast<int>(s.node)))
+      brute(g, frames, turn, 1, static_cast<int>(s.node), s.score - turn_cost(turn, start, static_cast<int>(s.node)), best);
   return best;
 }
 

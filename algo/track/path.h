@@ -20,6 +20,20 @@ struct AdjacencyView {
 };
 AdjacencyView adjacency_of(const Graph& g);
 
+// What a change of heading costs a path: a step between two nodes whose headings differ by more
+// than 90 degrees (a jump to a heading or mirror twin, which casts the same silhouette) costs
+// `cost`, so a path turns round only when its frames support it over several frames.
+struct HeadingCost {
+  std::span<const std::uint8_t> heading;  // per node, in 1/256 turns; empty: no cost
+  Score cost = 0;
+  bool active() const { return !heading.empty() && cost > 0; }
+  // a and b differ by more than a quarter turn
+  static bool flipped(std::uint8_t a, std::uint8_t b) {
+    const int d = (a - b) & 255;
+    return (d < 128 ? d : 256 - d) > 64;
+  }
+};
+
 struct PathResult {
   std::int64_t total = 0;  // sum of scores along the path (mean = total / frames)
   int restarts = 0;        // frames where no state was reachable and the path restarted
@@ -32,13 +46,15 @@ struct PathResult {
 // reachable from the previous frame's states (or from start), the path restarts there at the
 // frame's best-scoring reachable-from-nowhere state, and `restarts` counts it.
 // Ties: staying beats moving, then the lower node id. path_out gets one node per frame.
+// With `turn` active, each step (and the step from start into frame 0) between nodes of
+// opposite heading subtracts turn.cost from the path's total.
 // Never allocates: scratch is sized by the constructor for `max_frames` frames of up to
 // `max_states` states and the graph's node count.
 class PathSelector {
  public:
   PathSelector(int node_count, int max_frames, int max_states);
   PathResult best_path(const AdjacencyView& g, int start, std::span<const std::span<const Scored>> frames,
-                       std::span<std::uint32_t> path_out) noexcept;
+                       std::span<std::uint32_t> path_out, const HeadingCost& turn = {}) noexcept;
   // After best_path: the total of the best path ending at each state of the last frame
   // (parallel to frames.back()); the tracker takes its next hypotheses from these.
   std::span<const std::int64_t> last_totals() const { return last_; }
@@ -53,6 +69,6 @@ class PathSelector {
 
 // Exhaustive search over every path, for tests on small graphs (exponential).
 std::int64_t brute_force_best_total(const AdjacencyView& g, int start,
-                                    std::span<const std::span<const Scored>> frames);
+                                    std::span<const std::span<const Scored>> frames, const HeadingCost& turn = {});
 
 }  // namespace posegraph

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "algo/mocap/joints.h"
 #include "algo/vision/colour.h"
 
 namespace posegraph {
@@ -33,7 +34,10 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       mark_(static_cast<std::size_t>(n_), 0),
       views_(static_cast<std::size_t>(lag_ + 1)),
       path_(static_cast<std::size_t>(lag_ + 1)),
-      ends_(static_cast<std::size_t>(n_)) {
+      ends_(static_cast<std::size_t>(n_)),
+      heading_(static_cast<std::size_t>(n_)) {
+  const std::vector<int> major = major_joints(g.skeleton());
+  for (int v = 0; v < n_; ++v) heading_[static_cast<std::size_t>(v)] = posture_heading_256(g.skeleton(), major, g.positions(v));
   for (Slot& s : ring_) {
     s.states.resize(static_cast<std::size_t>(n_));
     s.ncc.resize(static_cast<std::size_t>(n_));
@@ -189,7 +193,8 @@ bool Tracker::commit(TrackOutput& out) noexcept {
   }
   const std::span<const std::span<const Scored>> frames{views_.data(), static_cast<std::size_t>(filled_)};
   const PathResult r = selector_.best_path(
-      adj_, (free_start_ || opt_.mode == TrackMode::Global) ? -1 : committed_, frames, path_);
+      adj_, (free_start_ || opt_.mode == TrackMode::Global) ? -1 : committed_, frames, path_,
+      HeadingCost{heading_, opt_.mode == TrackMode::Global ? Score{0} : opt_.turn_cost});
   const Slot& first = slot(0);
   out.frame = first.frame;
   out.jumped = r.restarts > 0 && !free_start_;

@@ -38,6 +38,10 @@ struct TrackerOptions {
   int lost_frames = 8;               // ... for this many frames triggers a global re-search
   int start_node = -1;               // -1: the graph's T-pose node
   bool twins = true;                 // candidates include the hypotheses' heading/mirror twins
+  // What the path pays for turning round in one step (a jump between nodes whose headings
+  // differ by more than 90 degrees, e.g. to a twin): the frames must support the turn by
+  // this much more in total, over up to lag + 1 frames (path.h, HeadingCost).
+  Score turn_cost = kScoreOne / 4;
   AppearanceOptions appearance;      // the live colour model (weight 0: silhouette only)
 };
 
@@ -112,6 +116,7 @@ class Tracker {
   std::vector<std::span<const Scored>> views_;
   std::vector<std::uint32_t> path_;
   std::vector<std::pair<std::int64_t, std::uint32_t>> ends_;
+  std::vector<std::uint8_t> heading_;  // per node, 1/256 turns (HeadingCost)
   TrackerCounters counters_;
 };
 
