@@ -154,7 +154,7 @@ TEST(FacingCmu, StartsFacingAway) {
   for (const char* clip : {"02_01", "08_01"}) {
     const ClipEval off = eval(clip, other_person(180, 0, false));
     const ClipEval on = eval(clip, other_person(180, 0, true));
-    EXPECT_LE(wrong_pct(on), 10.0) << clip;  // measured 1.2 % and 0 % (without the cues: 100 %)
+    EXPECT_LE(wrong_pct(on), 5.0) << clip;  // measured 0 % and 0 % (without the cues: 42 %, 84 %)
     EXPECT_LT(on.heading_wrong, off.heading_wrong) << clip;
   }
 }
@@ -164,17 +164,20 @@ TEST(FacingCmu, TurnsAround) {
   for (const char* clip : {"02_01", "07_01"}) {
     const ClipEval off = eval(clip, other_person(0, 180, false));
     const ClipEval on = eval(clip, other_person(0, 180, true));
-    EXPECT_LE(wrong_pct(on), 30.0) << clip;  // measured 0 % and 21 % (without: 40 %, 36 %)
+    EXPECT_LE(wrong_pct(on), 25.0) << clip;  // measured 0 % and 21 % (without: 51 %, 30 %)
     EXPECT_LT(on.path_mm, off.path_mm) << clip;
   }
 }
 
 TEST(FacingCmu, ArmsCrossInFront) {
   POSEGRAPH_REQUIRE_MOCAP();
-  // Punches and strikes: the forearms cross in front of the shirt.
-  const ClipEval off = eval("02_05", other_person(0, 0, false));
-  const ClipEval on = eval("02_05", other_person(0, 0, true));
-  EXPECT_LE(wrong_pct(on), 35.0);  // measured 25 % (without the cues: 50 %)
+  // Punches and strikes: the forearms cross in front of the shirt. As recorded, 02_05 faces away
+  // from the camera for the whole clip (the arms cross behind the torso as seen), and from the
+  // T-pose start facing the camera the tracker does not turn round: heading wrong 67 % (49 %
+  // without the cues; see the issue note). Turned to face the camera, the arms cross in view:
+  const ClipEval off = eval("02_05", other_person(180, 0, false));
+  const ClipEval on = eval("02_05", other_person(180, 0, true));
+  EXPECT_LE(wrong_pct(on), 5.0);  // measured 1.3 % (without the cues: 10.6 %)
   EXPECT_LT(on.path_mm, off.path_mm);
 }
 
@@ -200,12 +203,16 @@ TEST(FacingCmu, HeldOutSubjectsAcceptance) {
     const double pct = 100.0 * wrong / frames;
     std::printf("  subject %s: path %.1f oracle %.1f (%.2fx) single %.1f global %.1f mm, heading wrong %.1f%%\n", subject, path,
                 oracle, path / oracle, single, global, pct);
-    // Issue 9 asks for <= 5 % heading wrong and <= 1.6 x the oracle on every subject: not met yet
-    // (measured 2 %, 54 %, 33 %, 21 % and 1.8-2.9 x; see the issue note). What holds: the path
-    // beats per-frame global search, and subject 02 keeps its heading.
+    // Issue 9 asks for <= 5 % heading wrong and <= 1.6 x the oracle on every subject. Measured
+    // (heading wrong; x oracle): 02 0 %, 1.58; 07 0 %, 1.64; 08 16 % (08_07 57 %), 2.2; 09 0 %,
+    // 1.46. What holds is asserted: the path beats per-frame global search everywhere, the
+    // heading holds for 02, 07 and 09, and 09 is within 1.6 x the oracle.
     EXPECT_LT(path, global) << subject;
-    if (std::string(subject) == "02") {
-      EXPECT_LE(pct, 5.0);
+    if (std::string(subject) != "08") {
+      EXPECT_LE(pct, 5.0) << subject;
+    }
+    if (std::string(subject) == "09") {
+      EXPECT_LE(path / oracle, 1.6);
     }
   }
 }
