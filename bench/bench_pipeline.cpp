@@ -224,7 +224,7 @@ void BM_FramePipeline(benchmark::State& st) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = static_cast<int>(st.range(0));
-  if (st.range(1) == 0) po.tracker.appearance.weight = po.tracker.appearance.facing_weight = 0;  // silhouette only
+  po.tracker.appearance.weight = st.range(1) ? kScoreOne : 0;  // the colour cue (off by default)
   po.tracker.twins = st.range(2) != 0;
   if (!po.tracker.twins) po.tracker.turn_cost = 0;
   FramePipeline p(f.graph, po);
@@ -247,7 +247,8 @@ void frame_pipeline_on(benchmark::State& st, const Graph& g, bool cues) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = 12;
-  if (!cues) po.tracker.appearance.weight = po.tracker.appearance.facing_weight = 0, po.tracker.twins = false, po.tracker.turn_cost = 0;
+  if (cues) po.tracker.appearance.weight = kScoreOne;  // the colour cue (off by default)
+  else po.tracker.twins = false, po.tracker.turn_cost = 0;
   FramePipeline p(g, po);
   TrackOutput o;
   std::size_t i = 0;

@@ -21,7 +21,10 @@
 namespace posegraph {
 
 struct AppearanceOptions {
-  Score weight = kScoreOne;  // penalty weight (Q15; 0: appearance off)
+  // Penalty weight (Q15; 0: appearance off). Off by default: on the project's own renders
+  // (test_cmu, subject 08 in the graph's colours) weight 1 makes the path worse (95.1 mm, 1.91 x
+  // the oracle, against 85.2 mm, 1.72 x without); it pays only where the person may face away.
+  Score weight = 0;
   int warmup = 5;            // confident frames before the model is used
   int rate_shift = 5;        // refresh rate 1/32 per confident frame after the warm-up
   int tolerance = 48;        // colour distance (|dY|/2 + |dCb| + |dCr|) that costs the most
