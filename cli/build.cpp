@@ -71,6 +71,10 @@ Command add_build(CLI::App& app) {
   cmd->add_option("--edge-threshold", a->opt.edge_threshold, "Edge threshold, metres")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-degree", a->opt.max_degree,
+                  "Keep each node's k nearest neighbours within the edge threshold, plus temporal edges (0: all)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option_function<std::string>(
          "--canonical", [a](const std::string& s) { parse_canonical(s, a->opt.canonical); },
          "Canonical distance-image size WxH, multiples of 4")

@@ -1,6 +1,7 @@
 // posegraph eval: render BVH clips, track them and report MPJPE against the truth.
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -14,24 +15,27 @@ namespace posegraph::cli {
 namespace fs = std::filesystem;
 
 int print_eval(const std::vector<ClipEval>& rows) {
-  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
-              "single", "path/orc", "trim!=full");
+  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s %8s %8s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
+              "single", "path/orc", "trim!=full", "head!", "grd_hd!");
   ClipEval tot;
   double w = 0;
   for (const auto& r : rows) {
-    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%%\n", r.name.c_str(), r.frames, r.path_mm,
-                r.greedy_mm, r.global_mm, r.oracle_mm, r.single_mm, r.path_mm / r.oracle_mm,
-                100.0 * r.trimmed_differs / r.frames);
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%%\n", r.name.c_str(), r.frames,
+                r.path_mm, r.greedy_mm, r.global_mm, r.oracle_mm, r.single_mm, r.path_mm / r.oracle_mm,
+                100.0 * r.trimmed_differs / r.frames, 100.0 * r.heading_wrong / r.frames,
+                100.0 * r.greedy_heading_wrong / r.frames);
     const double f = r.frames;
     tot.path_mm += r.path_mm * f, tot.greedy_mm += r.greedy_mm * f, tot.global_mm += r.global_mm * f;
     tot.oracle_mm += r.oracle_mm * f, tot.single_mm += r.single_mm * f;
     tot.trimmed_differs += r.trimmed_differs, tot.frames += r.frames;
+    tot.heading_wrong += r.heading_wrong, tot.greedy_heading_wrong += r.greedy_heading_wrong;
     w += f;
   }
   if (w > 0)
-    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%%\n", "overall", tot.frames, tot.path_mm / w,
-                tot.greedy_mm / w, tot.global_mm / w, tot.oracle_mm / w, tot.single_mm / w, tot.path_mm / tot.oracle_mm,
-                100.0 * tot.trimmed_differs / tot.frames);
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%%\n", "overall", tot.frames,
+                tot.path_mm / w, tot.greedy_mm / w, tot.global_mm / w, tot.oracle_mm / w, tot.single_mm / w,
+                tot.path_mm / tot.oracle_mm, 100.0 * tot.trimmed_differs / tot.frames,
+                100.0 * tot.heading_wrong / tot.frames, 100.0 * tot.greedy_heading_wrong / tot.frames);
   return 0;
 }
 
@@ -65,6 +69,9 @@ struct EvalArgs {
   int lag = 12;
   double fps = 30;
   bool no_full = false;
+  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = 0, facing = 0, turn_cost = 0.25;
+  unsigned colours = 0;
+  bool no_twins = false;
 };
 
 int run_eval(const EvalArgs& a) {
@@ -90,6 +97,13 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.lag = a.lag;
   opt.camera = &cam;
   opt.compare_full = !a.no_full;
+  opt.build.girth = a.girth, opt.build.limbs = a.limbs;
+  opt.screen.palette = palette_from_seed(a.colours);
+  opt.heading_deg = a.heading, opt.turn_deg = a.turn;
+  opt.tracker.appearance.weight = static_cast<Score>(std::lround(a.appearance * kScoreOne));
+  opt.tracker.appearance.facing_weight = static_cast<Score>(std::lround(a.facing * kScoreOne));
+  opt.tracker.turn_cost = static_cast<Score>(std::lround(a.turn_cost * kScoreOne));
+  opt.tracker.twins = !a.no_twins;
   std::string err;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
   if (!err.empty()) return fail(err);
@@ -110,6 +124,28 @@ Command add_eval(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-full", a->no_full, "Skip the every-node comparison run");
+  cmd->add_option("--girth", a->girth, "Render a body this much broader (capsule radii)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 2.0));
+  cmd->add_option("--limbs", a->limbs, "Render arms and legs this much longer")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 2.0));
+  cmd->add_option("--colours", a->colours, "Clothing, skin and hair colours from this seed (0: the default)")
+      ->capture_default_str();
+  cmd->add_option("--heading", a->heading, "Turn the clip about the vertical by this many degrees (180: facing away)")
+      ->capture_default_str();
+  cmd->add_option("--turn", a->turn, "... and turn it by this many degrees more over one second mid-clip")
+      ->capture_default_str();
+  cmd->add_option("--appearance", a->appearance, "Weight of the colour cue against the silhouette (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 8.0));
+  cmd->add_option("--facing", a->facing, "Weight of the facing cue (skin or hair under the head labels; 0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 8.0));
+  cmd->add_option("--turn-cost", a->turn_cost, "What the path pays for turning round in one step (0: nothing)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 8.0));
+  cmd->add_flag("--no-twins", a->no_twins, "Leave the hypotheses' heading and mirror twins out of the candidates");
   return {cmd, [a] { return run_eval(*a); }};
 }
 

@@ -1,5 +1,7 @@
 #include "algo/mocap/posture.h"
 
+#include "algo/mocap/joints.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -105,6 +107,69 @@ std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
       }
   for (auto& a : adj) std::sort(a.begin(), a.end());
   return adj;
+}
+
+std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const int> nodes, Vec3 view_dir) {
+  const std::size_t m = nodes.size(), d = static_cast<std::size_t>(set.dims), nj = d / 3;
+  const std::vector<int> partner = mirror_joints(set.skeleton);
+  view_dir.y = 0;
+  const Vec3 v = norm(view_dir) > 0 ? normalized(view_dir) : Vec3{0, 0, 1};
+  std::vector<float> turned(d), mirrored(d);
+  std::vector<std::uint32_t> out(2 * m);
+  for (std::size_t i = 0; i < m; ++i) {
+    const auto p = set.vec(nodes[i]);
+    for (std::size_t j = 0; j < nj; ++j) {
+      const Vec3 q{p[3 * j], p[3 * j + 1], p[3 * j + 2]};
+      turned[3 * j] = -p[3 * j], turned[3 * j + 1] = p[3 * j + 1], turned[3 * j + 2] = -p[3 * j + 2];
+      const Vec3 r = q - v * (2 * dot(q, v));
+      const std::size_t k = static_cast<std::size_t>(partner[j]);
+      mirrored[3 * k] = static_cast<float>(r.x), mirrored[3 * k + 1] = static_cast<float>(r.y);
+      mirrored[3 * k + 2] = static_cast<float>(r.z);
+    }
+    float bt = std::numeric_limits<float>::infinity(), bm = bt;
+    for (std::size_t k = 0; k < m; ++k) {
+      const float* q = set.vec(nodes[k]).data();
+      const float dt = sq_dist(turned.data(), q, set.dims), dm = sq_dist(mirrored.data(), q, set.dims);
+      if (dt < bt) bt = dt, out[2 * i] = static_cast<std::uint32_t>(k);
+      if (dm < bm) bm = dm, out[2 * i + 1] = static_cast<std::uint32_t>(k);
+    }
+  }
+  return out;
+}
+
+void bound_degree(const PostureSet& set, std::span<const int> nodes, int k,
+                  std::vector<std::vector<std::uint32_t>>& adj) {
+  const std::size_t m = nodes.size();
+  std::vector<std::vector<std::uint32_t>> out(m);
+  auto link = [&](std::uint32_t a, std::uint32_t b) {
+    if (a == b) return;
+    out[a].push_back(b), out[b].push_back(a);
+  };
+  std::vector<std::pair<float, std::uint32_t>> near;
+  for (std::size_t i = 0; i < m; ++i) {
+    near.clear();
+    for (std::uint32_t j : adj[i]) near.emplace_back(sq_dist(set.vec(nodes[i]).data(), set.vec(nodes[j]).data(), set.dims), j);
+    const std::size_t keep = std::min(near.size(), static_cast<std::size_t>(std::max(k, 0)));
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(keep), near.end());
+    for (std::size_t t = 0; t < keep; ++t) link(static_cast<std::uint32_t>(i), near[t].second);
+  }
+  // Temporal edges: every posture's nearest node, consecutive postures of one clip linked.
+  std::uint32_t prev = 0;
+  for (int p = 0; p < set.size(); ++p) {
+    float best = std::numeric_limits<float>::infinity();
+    std::uint32_t node = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const float d = sq_dist(set.vec(p).data(), set.vec(nodes[i]).data(), set.dims);
+      if (d < best) best = d, node = static_cast<std::uint32_t>(i);
+    }
+    if (p > 0 && set.clip[static_cast<std::size_t>(p)] == set.clip[static_cast<std::size_t>(p - 1)]) link(prev, node);
+    prev = node;
+  }
+  for (auto& l : out) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+  }
+  adj = std::move(out);
 }
 
 int find_tpose(const PostureSet& set) {

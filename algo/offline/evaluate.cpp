@@ -1,6 +1,7 @@
 #include "algo/offline/evaluate.h"
 
 #include "algo/mocap/joints.h"
+#include "algo/vision/colour.h"
 
 #include <algorithm>
 #include <chrono>
@@ -24,7 +25,22 @@ double mpjpe(const Vec3* a, const Vec3* b, std::size_t m) {
   return s / static_cast<double>(m);
 }
 
+// Signed angle a - b wrapped to (-pi, pi].
+double angle_diff(double a, double b) {
+  double d = std::fmod(a - b, 2 * kPi);
+  if (d > kPi) d -= 2 * kPi;
+  if (d <= -kPi) d += 2 * kPi;
+  return d;
+}
+
 }  // namespace
+
+double eval_yaw(const EvalOptions& opt, std::size_t i, std::size_t n) {
+  if (opt.turn_deg == 0 || n == 0) return opt.heading_deg;
+  const double t = static_cast<double>(i) / opt.fps, mid = 0.5 * static_cast<double>(n) / opt.fps;
+  const double u = std::clamp(t - (mid - 0.5), 0.0, 1.0);  // one second centred mid-clip
+  return opt.heading_deg + opt.turn_deg * u;
+}
 
 Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::string& name, const EvalOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -49,7 +65,14 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   std::vector<Vec3> scratch(skel.joints.size());
   std::vector<Vec3> truth(nf * m), nodes(static_cast<std::size_t>(g.node_count()) * m);
   std::vector<double> buf(ch);
-  for (std::size_t i = 0; i < nf; ++i) major_positions(skel, clip.frame(frames[i]), scale, major, scratch, &truth[i * m]);
+  for (std::size_t i = 0; i < nf; ++i) {
+    major_positions(skel, clip.frame(frames[i]), scale, major, scratch, &truth[i * m]);
+    const double yaw = eval_yaw(opt, i, nf);
+    if (yaw != 0) {
+      const Mat3 r = axis_rotation(1, yaw);
+      for (std::size_t k = 0; k < m; ++k) truth[i * m + k] = r * truth[i * m + k];
+    }
+  }
   for (int v = 0; v < g.node_count(); ++v) {
     const auto c = g.channels(v);
     std::copy(c.begin(), c.end(), buf.begin());
@@ -60,24 +83,33 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   const CameraModel& cam = opt.camera ? *opt.camera : g.camera();
   if (cam.width != g.camera().width || cam.height != g.camera().height)
     return Error{name + ": the camera's image size differs from the graph's"};
-  ClipRenderer renderer(skel, cam, scale);
+  ClipRenderer renderer(skel, cam, scale, opt.build);
   Segmenter seg(cam.width, cam.height, opt.segment);
   SilhouetteEncoder enc(g.canonical(), cam.width, cam.height);
   Silhouette sil;
   sil.mask = Image8(cam.width, cam.height, 1);
   const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
   std::vector<std::uint8_t> q(nf * px);
-  std::vector<char> person(nf);
+  std::vector<char> person(nf), coloured(nf);
+  const std::size_t cs = static_cast<std::size_t>(4 * colour_sample_count(g.canonical()));
+  std::vector<std::uint8_t> colours(nf * cs);
   std::vector<float> f(px);
   ClipEval r;
   r.name = name;
   r.frames = static_cast<int>(nf);
   for (std::size_t i = 0; i < nf; ++i) {
-    const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen);
+    const Image8& bgr = renderer.render(clip.frame(frames[i]), static_cast<unsigned>(i), opt.screen, eval_yaw(opt, i, nf));
     person[i] = seg.segment(bgr.view_bgr(), sil) && enc.encode(sil.mask, sil.box, f, {q.data() + i * px, px});
+    coloured[i] = person[i] && sample_colours(bgr.view_bgr(), sil.mask, sil.box, g.canonical(), {colours.data() + i * cs, cs});
     r.no_person += person[i] ? 0 : 1;
   }
 
+  auto heading_wrong = [&](const std::vector<std::uint32_t>& out_nodes) {
+    int wrong = 0;
+    for (std::size_t i = 0; i < nf; ++i)
+      wrong += std::abs(angle_diff(posture_heading(&nodes[out_nodes[i] * m]), posture_heading(&truth[i * m]))) > kPi / 2;
+    return wrong;
+  };
   auto run = [&](const TrackerOptions& to, std::vector<std::uint32_t>& out_nodes) {
     Tracker t(g, to);
     out_nodes.assign(nf, 0);
@@ -85,7 +117,9 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
     for (std::size_t i = 0; i < nf; ++i) {
       const std::span<const std::uint8_t> in =
           person[i] ? std::span<const std::uint8_t>(q.data() + i * px, px) : std::span<const std::uint8_t>();
-      if (t.push(in, o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
+      const std::span<const std::uint8_t> col =
+          coloured[i] ? std::span<const std::uint8_t>(colours.data() + i * cs, cs) : std::span<const std::uint8_t>();
+      if (t.push(in, o, col)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
     }
     while (t.flush(o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
     double s = 0;
@@ -97,6 +131,8 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   TrackerOptions greedy = opt.tracker;
   greedy.lag = 0;
   r.greedy_mm = run(greedy, other);
+  r.heading_wrong = heading_wrong(path_nodes);
+  r.greedy_heading_wrong = heading_wrong(other);
   TrackerOptions global = opt.tracker;
   global.mode = TrackMode::Global;
   r.global_mm = run(global, other);

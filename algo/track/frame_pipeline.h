@@ -35,6 +35,7 @@ class FramePipeline {
   Segmenter& segmenter() { return seg_; }
   std::span<const float> canonical_float() const { return f_; }
   std::span<const std::uint8_t> canonical_q() const { return q_; }
+  std::span<const std::uint8_t> colours() const { return colours_; }
   Tracker& tracker() { return tracker_; }
 
  private:
@@ -44,6 +45,7 @@ class FramePipeline {
   Silhouette sil_;
   std::vector<float> f_;
   std::vector<std::uint8_t> q_;
+  std::vector<std::uint8_t> colours_;
   bool person_ = false;
 };
 

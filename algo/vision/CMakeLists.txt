@@ -5,6 +5,7 @@ posegraph_add_library(posegraph_vision
   segment.cpp
   plate.cpp
   encode.cpp
+  colour.cpp
   DEPS posegraph_core
   PRIVATE_DEPS posegraph_toml)
 # The key's per-pixel loops are written plainly for the vectoriser (as the matcher's).
