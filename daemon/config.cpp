@@ -147,6 +147,8 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   tr.number("lost_threshold", c.lost_threshold, 0, 1);
   tr.integer("lost_frames", c.lost_frames, 1, 10000);
   tr.integer("queue_depth", c.queue_depth, 1, 64);
+  tr.number("colour_weight", c.colour_weight, 0, 8);
+  tr.number("turn_cost", c.turn_cost, 0, 8);
   tr.finish();
 
   Table mb(top.sub("modbus"), "modbus.", name, err);

@@ -24,6 +24,8 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
   po.tracker.lag = cfg.lag;
   po.tracker.lost_score = static_cast<Score>(std::lround(cfg.lost_threshold * kScoreOne));
   po.tracker.lost_frames = cfg.lost_frames;
+  po.tracker.appearance.weight = static_cast<Score>(std::lround(cfg.colour_weight * kScoreOne));
+  po.tracker.turn_cost = static_cast<Score>(std::lround(cfg.turn_cost * kScoreOne));
   return po;
 }
 }  // namespace

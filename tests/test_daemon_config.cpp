@@ -62,6 +62,10 @@ TEST(DaemonConfig, WrongTypeAndRange) {
   EXPECT_NE(e.find("box.toml:4: modbus.port: 70000 is out of range 1..65535"), std::string::npos) << e;
   e = err_of(std::string(kMin) + "[tracking]\nlost_threshold = 1.5\n");
   EXPECT_NE(e.find("box.toml:4: tracking.lost_threshold"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[tracking]\ncolour_weight = -1\n");
+  EXPECT_NE(e.find("box.toml:4: tracking.colour_weight"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[tracking]\nturn_cost = 9\n");
+  EXPECT_NE(e.find("box.toml:4: tracking.turn_cost"), std::string::npos) << e;
   e = err_of(std::string(kMin) + "[camera]\nbackend = \"v4l2\"\n");
   EXPECT_NE(e.find("box.toml:4: camera.backend: \"v4l2\" is not one of"), std::string::npos) << e;
 }
