@@ -28,6 +28,7 @@
 #include "daemon/modbus/registers.h"
 #include "daemon/snapshot.h"
 #include "process.h"
+#include "loopback.h"
 #include "test_support.h"
 
 using namespace posegraph;
@@ -35,6 +36,8 @@ using namespace posegraph::daemon;
 namespace fs = std::filesystem;
 
 using posegraph::test::eventually;
+using posegraph::test::free_port;
+using posegraph::test::read_block;
 
 namespace {
 
@@ -86,18 +89,6 @@ const fs::path& workdir() {
   return dir;
 }
 
-int free_port() {
-  // Bind port 0 and read the port back; the daemon binds it right after (SO_REUSEADDR).
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
 
 std::string write_config(const std::string& name, const std::string& body) {
   const fs::path p = workdir() / name;
@@ -139,16 +130,6 @@ int run(const std::vector<std::string>& args, std::string& out, const std::strin
   return rc;
 }
 
-// Reads the first registers of the pose block; false while the daemon is not answering.
-bool read_block(int port, std::uint16_t* regs, int n) {
-  modbus_t* c = modbus_new_tcp("127.0.0.1", port);
-  if (!c) return false;
-  modbus_set_response_timeout(c, 1, 0);
-  bool ok = modbus_connect(c) == 0 && modbus_read_input_registers(c, 0, n, regs) == n;
-  modbus_close(c);
-  modbus_free(c);
-  return ok;
-}
 
 
 std::string graph_section() { return "[graph]\npath = \"" + (workdir() / "g.pgraph").string() + "\"\n"; }

@@ -43,11 +43,14 @@
 #include "hal/file/frame_folder.h"
 #include "hal/libcamera/libcamera_camera.h"
 #include "process.h"
+#include "loopback.h"
 #include "test_support.h"
 
 using namespace posegraph;
 using namespace posegraph::hal;
 using namespace std::chrono_literals;
+using posegraph::test::free_port;
+using posegraph::test::read_block;
 namespace fs = std::filesystem;
 using posegraph::test::eventually;
 
@@ -651,27 +654,7 @@ TEST(VirtualCamera, DemoFramesInRgb888AndBgr888TrackLikeOfflineTracking) {
 
 namespace {
 
-int free_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
 
-bool read_block(int port, std::uint16_t* regs, int n) {
-  modbus_t* c = modbus_new_tcp("127.0.0.1", port);
-  if (!c) return false;
-  modbus_set_response_timeout(c, 1, 0);
-  const bool ok = modbus_connect(c) == 0 && modbus_read_input_registers(c, 0, n, regs) == n;
-  modbus_close(c);
-  modbus_free(c);
-  return ok;
-}
 
 // posegraphd with args, stdout and stderr to `log`, NOTIFY_SOCKET = `notify` if given.
 pid_t spawn_daemon(const std::vector<std::string>& args, const fs::path& log, const fs::path& notify = {}) {
