@@ -796,15 +796,34 @@ TEST(ModbusServer, ClientThatDoesNotReadIsDropped) {
     const Bytes b = adu(i, 1, pdu4(0x03, 0, 125));
     burst.insert(burst.end(), b.begin(), b.end());
   }
-  const auto end = Clock::now() + 10s;
+  // Requests only, never a read. A partial send is continued where it stopped, so the server
+  // only ever sees whole, valid requests and has no reason but the replies to drop us.
+  std::size_t off = 0, sent = 0;
+  int send_errno = 0;
+  const auto end = Clock::now() + 30s;
   while (Clock::now() < end && h.counters().send_failures == 0) {
     pollfd p{hog.fd(), POLLOUT, 0};
     if (::poll(&p, 1, 50) <= 0) continue;
-    if (::send(hog.fd(), burst.data(), burst.size(), MSG_NOSIGNAL | MSG_DONTWAIT) < 0 &&
-        errno != EAGAIN)
+    const ssize_t w =
+        ::send(hog.fd(), burst.data() + off, burst.size() - off, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (w < 0 && errno == EAGAIN) continue;
+    if (w < 0) {
+      send_errno = errno;
       break;  // closed by the server
+    }
+    sent += static_cast<std::size_t>(w);
+    off = (off + static_cast<std::size_t>(w)) % burst.size();
   }
-  EXPECT_TRUE(eventually([&] { return h.counters().send_failures == 1; }));
+  int sndbuf = 0;
+  socklen_t len = sizeof sndbuf;
+  ::getsockopt(hog.fd(), SOL_SOCKET, SO_SNDBUF, &sndbuf, &len);
+  EXPECT_TRUE(eventually([&] { return h.counters().send_failures == 1; }))
+      << sent << " bytes of requests sent (last error " << std::strerror(send_errno) << "), "
+      << h.counters().garbage << " garbage, client SO_SNDBUF " << sndbuf;
+  EXPECT_EQ(h.counters().garbage, 0u);
+  // The server's send buffer is bounded (16 KiB asked, 32 KiB granted), so a few hundred
+  // 259-byte replies fill it; the kernel's autotuned 4 MiB would take some 16 000.
+  EXPECT_LT(h.counters().requests, 1000u);
   EXPECT_TRUE(eventually([&] { return h.counters().clients == 0; }));
   MbClient other(h.port());
   ASSERT_TRUE(other.connected());

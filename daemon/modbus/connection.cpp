@@ -44,6 +44,12 @@ void ModbusServer::Impl::accept_one(Fd conn, const sockaddr_storage& ss, Clock::
   ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPIDLE, &idle_s, sizeof idle_s);
   ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPINTVL, &interval_s, sizeof interval_s);
   ::setsockopt(conn.get(), IPPROTO_TCP, TCP_KEEPCNT, &probes, sizeof probes);
+  // A bounded send buffer: the kernel would otherwise grow it towards tcp_wmem's maximum
+  // (4 MiB) for each of up to max_clients peers, and a client that sends requests without
+  // reading the replies would be noticed only once megabytes had piled up. 16 KiB (the
+  // kernel doubles it) holds over a hundred of the largest replies, far more than any client
+  // that reads its answers has outstanding.
+  ::setsockopt(conn.get(), SOL_SOCKET, SO_SNDBUF, &kClientSendBuffer, sizeof kClientSendBuffer);
   slot->fd = std::move(conn);
   slot->len = 0;
   slot->last_request = now;

@@ -37,6 +37,8 @@ using Clock = std::chrono::steady_clock;
 using Fd = hal::detail::UniqueFd;
 
 constexpr int kMaxAcceptsPerPoll = 64;
+// SO_SNDBUF asked for each client's socket (connection.cpp says why).
+constexpr int kClientSendBuffer = 16 * 1024;
 // Per-connection messages: at most this many per window (LogLimiter).
 constexpr int kPeerLogLines = 20;
 constexpr std::uint64_t kPeerLogWindowNs = 10'000'000'000ull;
