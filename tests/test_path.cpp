@@ -181,3 +181,53 @@ TEST(PathSelection, ATurnNeedsSupportOverSeveralFrames) {
   ASSERT_TRUE(sel.best_path(g.view(), 0, v3, path, cost).valid);
   EXPECT_EQ(path, (std::vector<std::uint32_t>{1, 1, 1}));
 }
+
+TEST(PathSelection, KeptStepsOfASlidingWindowGiveTheSameResult) {
+  // A tracker-like sliding window: each call drops the oldest frame and adds one, the scores of
+  // frames already in the window change between calls (as the appearance cue rescores them),
+  // the start moves. A selector that keeps the steps between frames (ids given) returns the
+  // same path, totals and last-frame totals as one that works them out every call; coarse
+  // scores make ties common, so the tie rules are exercised too. One trial's step budget is too
+  // small, which must fall back to the direct computation.
+  std::mt19937 rng(23);
+  int calls = 0, ties = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 6 + trial % 10, window = 1 + trial % 6;
+    SmallGraph g = random_graph(n, 0.35, rng);
+    std::vector<std::uint8_t> heading(static_cast<std::size_t>(n));
+    std::uniform_int_distribution<int> yaw(0, 255), score(-4, 4);
+    for (auto& h : heading) h = static_cast<std::uint8_t>(yaw(rng));
+    const HeadingCost cost{heading, trial % 3 ? 2 : 0};
+    const std::size_t budget = trial == 7 ? 3 : static_cast<std::size_t>(n) + g.adj.size();
+    PathSelector direct(n, window, n), kept(n, window, n, budget);
+    std::bernoulli_distribution keep(0.6);
+    std::vector<std::vector<Scored>> ring;
+    std::vector<std::int64_t> ids;
+    for (std::int64_t frame = 0; frame < 40; ++frame) {
+      std::vector<Scored> f;
+      for (int v = 0; v < n; ++v)
+        if (keep(rng)) f.push_back({static_cast<std::uint32_t>(v), score(rng)});
+      if (f.empty()) f.push_back({static_cast<std::uint32_t>(frame % n), 0});
+      ring.push_back(std::move(f)), ids.push_back(frame);
+      if (static_cast<int>(ring.size()) > window) ring.erase(ring.begin()), ids.erase(ids.begin());
+      for (auto& fr : ring)  // rescore (nodes unchanged)
+        for (Scored& s : fr) s.score += score(rng) / 2;
+      std::vector<std::span<const Scored>> views(ring.begin(), ring.end());
+      const int start = frame % 4 == 0 ? -1 : static_cast<int>(frame % n);
+      std::vector<std::uint32_t> p1(ring.size()), p2(ring.size());
+      const PathResult a = direct.best_path(g.view(), start, views, p1, cost);
+      const PathResult b = kept.best_path(g.view(), start, views, p2, cost, ids);
+      ASSERT_EQ(a.valid, b.valid);
+      EXPECT_EQ(a.total, b.total);
+      EXPECT_EQ(a.restarts, b.restarts);
+      EXPECT_EQ(p1, p2) << "trial " << trial << " frame " << frame;
+      const auto ta = direct.last_totals(), tb = kept.last_totals();
+      ASSERT_EQ(ta.size(), tb.size());
+      for (std::size_t i = 0; i < ta.size(); ++i) EXPECT_EQ(ta[i], tb[i]);
+      for (std::size_t i = 1; i < ta.size(); ++i) ties += ta[i] == ta[i - 1];
+      ++calls;
+    }
+  }
+  EXPECT_EQ(calls, 60 * 40);
+  EXPECT_GT(ties, 100);
+}

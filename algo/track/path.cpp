@@ -11,17 +11,61 @@ constexpr std::int64_t kUnreachable = std::numeric_limits<std::int64_t>::min();
 
 AdjacencyView adjacency_of(const Graph& g) { return {g.adjacency_offsets(), g.adjacency()}; }
 
-PathSelector::PathSelector(int node_count, int max_frames, int max_states)
+PathSelector::PathSelector(int node_count, int max_frames, int max_states, std::size_t max_transitions)
     : n_(node_count),
       max_frames_(max_frames),
       max_states_(max_states),
       f_(static_cast<std::size_t>(max_frames) * max_states),
       back_(static_cast<std::size_t>(max_frames) * max_states),
-      slot_(static_cast<std::size_t>(node_count), -1) {}
+      slot_(static_cast<std::size_t>(node_count), -1),
+      max_steps_(max_transitions) {
+  if (max_steps_ == 0 || max_frames <= 0) return;
+  steps_.resize(static_cast<std::size_t>(max_frames));
+  first_.resize(static_cast<std::size_t>(max_frames) * (static_cast<std::size_t>(max_states) + 1));
+  // Not zero-filled: only the steps of the frames actually seen become resident.
+  step_ = std::make_unique_for_overwrite<std::uint32_t[]>(static_cast<std::size_t>(max_frames) * max_steps_);
+}
+
+namespace {
+constexpr std::uint32_t kTurnBit = 0x80000000u;
+}
+
+// Which states of `prev` each state of `cur` may come from: staying first, then the
+// neighbours in adjacency order (the order the direct loop visits them, so ties break alike).
+bool PathSelector::make_steps(const AdjacencyView& g, std::span<const Scored> prev, std::span<const Scored> cur,
+                              const HeadingCost& turn, bool turns, int entry) noexcept {
+  std::uint32_t* first = first_.data() + static_cast<std::size_t>(entry) * (static_cast<std::size_t>(max_states_) + 1);
+  std::uint32_t* step = step_.get() + static_cast<std::size_t>(entry) * max_steps_;
+  for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = static_cast<std::int32_t>(i);
+  std::size_t m = 0;
+  bool fits = true;
+  for (std::size_t i = 0; i < cur.size() && fits; ++i) {
+    first[i] = static_cast<std::uint32_t>(m);
+    const std::uint32_t v = cur[i].node;
+    if (const std::int32_t s = slot_[v]; s >= 0) {
+      if (m == max_steps_) fits = false;
+      else step[m++] = static_cast<std::uint32_t>(s);
+    }
+    for (std::uint32_t u : g.neighbours(static_cast<int>(v))) {
+      const std::int32_t s = slot_[u];
+      if (s < 0) continue;
+      if (m == max_steps_) {
+        fits = false;
+        break;
+      }
+      const bool flip = turns && HeadingCost::flipped(turn.heading[u], turn.heading[v]);
+      step[m++] = static_cast<std::uint32_t>(s) | (flip ? kTurnBit : 0);
+    }
+  }
+  first[cur.size()] = static_cast<std::uint32_t>(m);
+  for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = -1;
+  return fits;
+}
 
 PathResult PathSelector::best_path(const AdjacencyView& g, int start,
                                    std::span<const std::span<const Scored>> frames,
-                                   std::span<std::uint32_t> path_out, const HeadingCost& turn) noexcept {
+                                   std::span<std::uint32_t> path_out, const HeadingCost& turn,
+                                   std::span<const std::int64_t> ids) noexcept {
   PathResult res;
   const bool turns = turn.active() && static_cast<int>(turn.heading.size()) >= n_;
   auto step_cost = [&](std::uint32_t a, std::uint32_t b) -> std::int64_t {
@@ -67,8 +111,42 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
     const std::int64_t* fp = F(k - 1);
     std::int64_t* f = F(k);
     std::int32_t* b = B(k);
-    for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = static_cast<std::int32_t>(i);
     bool any = false;
+    // The steps between these two frames, kept from an earlier call or worked out now.
+    const Steps* cached = nullptr;
+    int entry = 0;
+    if (step_ && static_cast<int>(ids.size()) == nf && ids[k] >= 0) {
+      entry = static_cast<int>(ids[k] % max_frames_);
+      Steps& e = steps_[static_cast<std::size_t>(entry)];
+      if (!(e.valid && e.from == ids[k - 1] && e.to == ids[k] && e.turns == turns)) {
+        e.valid = make_steps(g, prev, cur, turn, turns, entry);
+        e.from = ids[k - 1], e.to = ids[k], e.turns = turns;
+      }
+      if (e.valid) cached = &e;
+    }
+    if (cached) {
+      const std::uint32_t* first = first_.data() + static_cast<std::size_t>(entry) * (static_cast<std::size_t>(max_states_) + 1);
+      const std::uint32_t* step = step_.get() + static_cast<std::size_t>(entry) * max_steps_;
+      for (std::size_t i = 0; i < cur.size(); ++i) {
+        const std::uint32_t v = cur[i].node;
+        std::int64_t best = kUnreachable;
+        std::int32_t arg = -1;
+        std::uint32_t arg_node = 0;
+        for (std::uint32_t e = first[i]; e < first[i + 1]; ++e) {
+          const std::int32_t s = static_cast<std::int32_t>(step[e] & ~kTurnBit);
+          if (fp[s] == kUnreachable) continue;
+          const std::int64_t val = fp[s] - (step[e] & kTurnBit ? turn.cost : 0);
+          if (val < best) continue;
+          const std::uint32_t u = prev[static_cast<std::size_t>(s)].node;
+          // Same rule as below: staying (listed first) wins ties, then the lower node id.
+          if (val > best || (arg_node != v && u < arg_node)) best = val, arg = s, arg_node = u;
+        }
+        f[i] = arg >= 0 ? best + cur[i].score : kUnreachable;
+        b[i] = arg;
+        any = any || arg >= 0;
+      }
+    } else {
+    for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = static_cast<std::int32_t>(i);
     for (std::size_t i = 0; i < cur.size(); ++i) {
       const std::uint32_t v = cur[i].node;
       std::int64_t best = kUnreachable;
@@ -87,6 +165,7 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
       any = any || arg >= 0;
     }
     for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = -1;
+    }
     if (!any) {  // nothing reachable: restart here
       for (std::size_t i = 0; i < cur.size(); ++i) f[i] = cur[i].score, b[i] = -1;
       ++res.restarts;

@@ -3,6 +3,7 @@
 // on a node allowed) whose mean similarity to the frames is highest, computed exactly by
 // dynamic programming over the frames' candidate states.
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -50,11 +51,21 @@ struct PathResult {
 // opposite heading subtracts turn.cost from the path's total.
 // Never allocates: scratch is sized by the constructor for `max_frames` frames of up to
 // `max_states` states and the graph's node count.
+//
+// A sliding window (the tracker's) sees the same pair of consecutive frames up to `max_frames`
+// times. With `ids` (one per frame, unique to that frame's list of nodes: the nodes of a frame
+// with a given id never change, its scores may) and `max_transitions` > 0, the steps allowed
+// between two consecutive frames (which state of the earlier frame each state may come from)
+// are worked out once per pair and kept, so each later call only streams them. The result is
+// the same as without: same totals, same ties. `max_transitions` bounds the steps into one
+// frame (node count + 2 x edges is always enough when each node is at most once per frame); a
+// pair that needs more is worked out directly each time.
 class PathSelector {
  public:
-  PathSelector(int node_count, int max_frames, int max_states);
+  PathSelector(int node_count, int max_frames, int max_states, std::size_t max_transitions = 0);
   PathResult best_path(const AdjacencyView& g, int start, std::span<const std::span<const Scored>> frames,
-                       std::span<std::uint32_t> path_out, const HeadingCost& turn = {}) noexcept;
+                       std::span<std::uint32_t> path_out, const HeadingCost& turn = {},
+                       std::span<const std::int64_t> ids = {}) noexcept;
   // After best_path: the total of the best path ending at each state of the last frame
   // (parallel to frames.back()); the tracker takes its next hypotheses from these.
   std::span<const std::int64_t> last_totals() const { return last_; }
@@ -65,6 +76,18 @@ class PathSelector {
   std::vector<std::int32_t> back_;   // max_frames x max_states: predecessor state index or -1
   std::vector<std::int32_t> slot_;   // node -> state index in the previous frame, or -1
   std::span<const std::int64_t> last_;
+  // Steps into frame `to` from frame `from`, per state of `to`: [first[i], first[i + 1]) in
+  // step_, each the earlier frame's state index, top bit set when the step turns round.
+  struct Steps {
+    std::int64_t from = -1, to = -1;
+    bool turns = false, valid = false;
+  };
+  bool make_steps(const AdjacencyView& g, std::span<const Scored> prev, std::span<const Scored> cur,
+                  const HeadingCost& turn, bool turns, int entry) noexcept;
+  std::size_t max_steps_ = 0;
+  std::vector<Steps> steps_;                  // max_frames entries, by id modulo max_frames
+  std::vector<std::uint32_t> first_;          // max_frames x (max_states + 1)
+  std::unique_ptr<std::uint32_t[]> step_;     // max_frames x max_steps_ (touched as used)
 };
 
 // Exhaustive search over every path, for tests on small graphs (exponential).

@@ -1,6 +1,7 @@
 #include "algo/track/tracker.h"
 
 #include <algorithm>
+#include <bit>
 
 #include "algo/mocap/joints.h"
 #include "algo/vision/colour.h"
@@ -24,7 +25,8 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       n_(g.node_count()),
       lag_(opt.mode == TrackMode::Global ? 0 : std::max(0, opt.lag)),
       matcher_(g),
-      selector_(g.node_count(), std::max(0, opt.lag) + 1, g.node_count()),
+      selector_(g.node_count(), std::max(0, opt.lag) + 1, g.node_count(),
+                static_cast<std::size_t>(g.node_count()) + g.adjacency().size()),
       app_(g, opt.appearance),
       ring_(static_cast<std::size_t>(lag_ + 1)),
       cand_(static_cast<std::size_t>(n_)),
@@ -32,7 +34,9 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       frontier_(static_cast<std::size_t>(n_)),
       next_frontier_(static_cast<std::size_t>(n_)),
       mark_(static_cast<std::size_t>(n_), 0),
+      cand_bits_((static_cast<std::size_t>(n_) + 63) / 64, 0),
       views_(static_cast<std::size_t>(lag_ + 1)),
+      view_ids_(static_cast<std::size_t>(lag_ + 1)),
       path_(static_cast<std::size_t>(lag_ + 1)),
       ends_(static_cast<std::size_t>(n_)),
       heading_(static_cast<std::size_t>(n_)) {
@@ -71,7 +75,8 @@ void Tracker::candidates_for_new_frame(bool all) noexcept {
   auto add = [&](std::uint32_t v) {
     if (mark_[v] == stamp_) return;
     mark_[v] = stamp_;
-    cand_[static_cast<std::size_t>(cand_count_++)] = v;
+    cand_bits_[v >> 6] |= std::uint64_t{1} << (v & 63);
+    ++cand_count_;
     frontier_[static_cast<std::size_t>(nf++)] = v;
   };
   add(static_cast<std::uint32_t>(committed_));
@@ -93,7 +98,12 @@ void Tracker::candidates_for_new_frame(bool all) noexcept {
       for (std::uint32_t u : adj_.neighbours(static_cast<int>(frontier_[static_cast<std::size_t>(i)]))) add(u);
     begin = end;
   }
-  std::sort(cand_.begin(), cand_.begin() + cand_count_);
+  // Ascending node order from the bit set (no sort), clearing it for the next frame.
+  int k = 0;
+  for (std::size_t w = 0; w < cand_bits_.size(); ++w)
+    for (std::uint64_t b = cand_bits_[w]; b; b &= b - 1)
+      cand_[static_cast<std::size_t>(k++)] = static_cast<std::uint32_t>(64 * w) + static_cast<std::uint32_t>(std::countr_zero(b));
+  std::fill(cand_bits_.begin(), cand_bits_.end(), std::uint64_t{0});
 }
 
 bool Tracker::push(std::span<const std::uint8_t> q, TrackOutput& out, std::span<const std::uint8_t> colours) noexcept {
@@ -190,11 +200,13 @@ bool Tracker::commit(TrackOutput& out) noexcept {
   for (int i = 0; i < filled_; ++i) {
     const Slot& s = slot(i);
     views_[static_cast<std::size_t>(i)] = {s.states.data(), static_cast<std::size_t>(s.count)};
+    view_ids_[static_cast<std::size_t>(i)] = s.frame;  // a slot's nodes never change once pushed
   }
   const std::span<const std::span<const Scored>> frames{views_.data(), static_cast<std::size_t>(filled_)};
   const PathResult r = selector_.best_path(
       adj_, (free_start_ || opt_.mode == TrackMode::Global) ? -1 : committed_, frames, path_,
-      HeadingCost{heading_, opt_.mode == TrackMode::Global ? Score{0} : opt_.turn_cost});
+      HeadingCost{heading_, opt_.mode == TrackMode::Global ? Score{0} : opt_.turn_cost},
+      {view_ids_.data(), static_cast<std::size_t>(filled_)});
   const Slot& first = slot(0);
   out.frame = first.frame;
   out.jumped = r.restarts > 0 && !free_start_;

@@ -111,9 +111,11 @@ class Tracker {
   bool free_start_ = false;
   std::vector<std::uint32_t> cand_, seeds_, frontier_, next_frontier_;
   std::vector<std::uint32_t> mark_;
+  std::vector<std::uint64_t> cand_bits_;  // this frame's candidates, one bit per node
   std::uint32_t stamp_ = 0;
   int cand_count_ = 0, seed_count_ = 0;
   std::vector<std::span<const Scored>> views_;
+  std::vector<std::int64_t> view_ids_;  // the window's frame numbers (PathSelector's ids)
   std::vector<std::uint32_t> path_;
   std::vector<std::pair<std::int64_t, std::uint32_t>> ends_;
   std::vector<std::uint8_t> heading_;  // per node, 1/256 turns (HeadingCost)
