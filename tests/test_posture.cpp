@@ -1,6 +1,10 @@
 // Posture vectors, thinning (METHOD.md §1, checked against hand-computed examples) and edges.
 #include <gtest/gtest.h>
 
+#include <limits>
+
+#include "algo/mocap/joints.h"
+#include "algo/mocap/motion_gen.h"
 #include "algo/mocap/posture.h"
 
 using namespace posegraph;
@@ -94,4 +98,80 @@ TEST(PostureVector, HipsRelativeAndKeepsOrientation) {
   posture_vector(sk, turned, 2.0, scratch, v);
   EXPECT_NEAR(v[3], 2.0f, 1e-6);  // facing +X now: orientation is part of the posture
   EXPECT_NEAR(v[5], 0.0f, 1e-6);
+}
+
+namespace {
+float sq(std::span<const float> a, const float* b) {
+  float s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
+  return s;
+}
+// The linear scan the index replaces: the nearest node (ties to the lower node).
+std::uint32_t nearest_by_scan(const PostureSet& s, std::span<const int> nodes, std::span<const float> q) {
+  float best = std::numeric_limits<float>::infinity();
+  std::uint32_t arg = 0;
+  for (std::size_t k = 0; k < nodes.size(); ++k)
+    if (const float d = sq(q, s.vec(nodes[k]).data()); d < best) best = d, arg = static_cast<std::uint32_t>(k);
+  return arg;
+}
+}  // namespace
+
+TEST(PostureIndex, NearestAndWithinAreTheLinearScans) {
+  // Real postures (generated motions, so no data is needed): the index's answers are the
+  // linear scan's for every node, for turned and mirrored queries (the twins), for every
+  // posture against the nodes (the temporal edges) and for radius queries (the edges).
+  std::vector<Motion> clips = generate_training_set(3, 4);
+  PostureSet set;
+  for (std::size_t i = 0; i < clips.size(); ++i) ASSERT_TRUE(add_clip(set, clips[i], static_cast<int>(i), 30).ok());
+  const std::vector<int> nodes = thin_postures(set, 0.12, find_tpose(set));
+  ASSERT_GT(nodes.size(), 100u);
+  const PostureIndex index(set, nodes);
+  std::vector<float> q(static_cast<std::size_t>(set.dims));
+  int far = 0;
+  for (int p = 0; p < set.size(); ++p) {
+    EXPECT_EQ(static_cast<std::uint32_t>(index.nearest(set.vec(p).data())), nearest_by_scan(set, nodes, set.vec(p))) << p;
+    for (std::size_t k = 0; k < q.size(); ++k) q[k] = k % 3 == 1 ? set.vec(p)[k] : -set.vec(p)[k];  // turned round
+    const std::uint32_t t = nearest_by_scan(set, nodes, q);
+    EXPECT_EQ(static_cast<std::uint32_t>(index.nearest(q.data())), t) << p;
+    far += sq(q, set.vec(nodes[t]).data()) > 0.25f;
+  }
+  EXPECT_GT(far, 0);  // some turned queries are far from every node: the scan must go wide
+  // Ties go to the lower node: a node listed twice.
+  std::vector<int> twice = nodes;
+  twice.push_back(nodes[5]);
+  const PostureIndex dup(set, twice);
+  EXPECT_EQ(dup.nearest(set.vec(nodes[5]).data()), 5);
+  std::vector<std::uint32_t> got;
+  for (float t : {0.05f, 0.3f, 1.0f})
+    for (std::size_t i = 0; i < nodes.size(); i += 7) {
+      index.within(set.vec(nodes[i]).data(), t * t, got);
+      std::vector<std::uint32_t> want;
+      for (std::size_t k = 0; k < nodes.size(); ++k)
+        if (sq(set.vec(nodes[i]), set.vec(nodes[k]).data()) <= t * t) want.push_back(static_cast<std::uint32_t>(k));
+      EXPECT_EQ(got, want) << i << " " << t;
+    }
+  // And the builder's functions through it: twins and edges as a scan would give them.
+  const auto twins = posture_twins(set, nodes, Vec3{0, -1, -4});
+  const Vec3 v = normalized(Vec3{0, 0, -4});
+  const std::vector<int> partner = mirror_joints(set.skeleton);
+  std::vector<float> turned(q.size()), mirrored(q.size());
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const auto p = set.vec(nodes[i]);
+    for (std::size_t j = 0; j < q.size() / 3; ++j) {
+      turned[3 * j] = -p[3 * j], turned[3 * j + 1] = p[3 * j + 1], turned[3 * j + 2] = -p[3 * j + 2];
+      const Vec3 a{p[3 * j], p[3 * j + 1], p[3 * j + 2]};
+      const Vec3 r = a - v * (2 * dot(a, v));
+      const std::size_t k = static_cast<std::size_t>(partner[j]);
+      mirrored[3 * k] = static_cast<float>(r.x), mirrored[3 * k + 1] = static_cast<float>(r.y), mirrored[3 * k + 2] = static_cast<float>(r.z);
+    }
+    EXPECT_EQ(twins[2 * i], nearest_by_scan(set, nodes, turned)) << i;
+    EXPECT_EQ(twins[2 * i + 1], nearest_by_scan(set, nodes, mirrored)) << i;
+  }
+  const auto adj = threshold_edges(set, nodes, 0.4);
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    std::vector<std::uint32_t> want;
+    for (std::size_t k = 0; k < nodes.size(); ++k)
+      if (k != i && sq(set.vec(nodes[i]), set.vec(nodes[k]).data()) <= 0.4f * 0.4f) want.push_back(static_cast<std::uint32_t>(k));
+    EXPECT_EQ(adj[i], want) << i;
+  }
 }

@@ -93,19 +93,106 @@ std::vector<int> thin_postures(const PostureSet& set, double threshold, int firs
   return nodes;
 }
 
+PostureIndex::PostureIndex(const PostureSet& set, std::span<const int> rows) : dims_(set.dims) {
+  const std::size_t m = rows.size(), d = static_cast<std::size_t>(dims_);
+  mean_.assign(d, 0.0), axis_.assign(d, 0.0);
+  if (m == 0 || d == 0) return;
+  for (int r : rows)
+    for (std::size_t k = 0; k < d; ++k) mean_[k] += set.vec(r)[k];
+  for (double& v : mean_) v /= static_cast<double>(m);
+  // Principal axis by power iteration on the covariance (any unit vector keeps the search
+  // exact; the principal one makes it fast). Deterministic start.
+  for (std::size_t k = 0; k < d; ++k) axis_[k] = 1.0 / std::sqrt(static_cast<double>(d)) * (k % 2 ? 1 : -1);
+  std::vector<double> next(d);
+  for (int it = 0; it < 30; ++it) {
+    std::fill(next.begin(), next.end(), 0.0);
+    for (int r : rows) {
+      const auto v = set.vec(r);
+      double p = 0;
+      for (std::size_t k = 0; k < d; ++k) p += (v[k] - mean_[k]) * axis_[k];
+      for (std::size_t k = 0; k < d; ++k) next[k] += p * (v[k] - mean_[k]);
+    }
+    double norm = 0;
+    for (double x : next) norm += x * x;
+    norm = std::sqrt(norm);
+    if (!(norm > 0)) break;
+    for (std::size_t k = 0; k < d; ++k) axis_[k] = next[k] / norm;
+  }
+  std::vector<std::pair<double, std::uint32_t>> order(m);
+  for (std::size_t i = 0; i < m; ++i) order[i] = {project(set.vec(rows[i]).data()), static_cast<std::uint32_t>(i)};
+  std::sort(order.begin(), order.end());
+  vec_.resize(m * d), proj_.resize(m), item_.resize(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    proj_[i] = order[i].first, item_[i] = order[i].second;
+    const auto v = set.vec(rows[order[i].second]);
+    std::copy(v.begin(), v.end(), vec_.begin() + static_cast<std::ptrdiff_t>(i * d));
+  }
+}
+
+double PostureIndex::project(const float* q) const {
+  double p = 0;
+  for (std::size_t k = 0; k < mean_.size(); ++k) p += (q[k] - mean_[k]) * axis_[k];
+  return p;
+}
+
+namespace {
+// A projection gap g rules an item out only when g^2 exceeds d2 by more than rounding could
+// explain (the distances are float sums, the projections double).
+bool beyond(double gap, double d2) { return gap * gap > d2 * (1 + 1e-4) + 1e-9; }
+}  // namespace
+
+int PostureIndex::nearest(const float* q) const {
+  const std::size_t m = item_.size();
+  if (m == 0) return -1;
+  const double pq = project(q);
+  const std::size_t at = static_cast<std::size_t>(std::lower_bound(proj_.begin(), proj_.end(), pq) - proj_.begin());
+  float best = std::numeric_limits<float>::infinity();
+  std::uint32_t arg = 0;
+  auto visit = [&](std::size_t i) {
+    const float dd = sq_dist(q, vec_.data() + i * static_cast<std::size_t>(dims_), dims_);
+    if (dd < best || (dd == best && item_[i] < arg)) best = dd, arg = item_[i];
+  };
+  std::size_t lo = at, hi = at;  // next to look at: lo - 1 downwards, hi upwards
+  bool down = lo > 0, up = hi < m;
+  while (down || up) {
+    // Take the side whose next projection is nearer.
+    const bool take_up = up && (!down || proj_[hi] - pq <= pq - proj_[lo - 1]);
+    if (take_up) {
+      if (beyond(proj_[hi] - pq, best)) up = false;
+      else visit(hi++), up = hi < m;
+    } else {
+      if (beyond(pq - proj_[lo - 1], best)) down = false;
+      else visit(--lo), down = lo > 0;
+    }
+  }
+  return static_cast<int>(arg);
+}
+
+void PostureIndex::within(const float* q, float t2, std::vector<std::uint32_t>& out) const {
+  out.clear();
+  const std::size_t m = item_.size();
+  const double pq = project(q);
+  std::size_t i = static_cast<std::size_t>(std::lower_bound(proj_.begin(), proj_.end(), pq) - proj_.begin());
+  for (std::size_t k = i; k < m && !beyond(proj_[k] - pq, t2); ++k)
+    if (sq_dist(q, vec_.data() + k * static_cast<std::size_t>(dims_), dims_) <= t2) out.push_back(item_[k]);
+  for (std::size_t k = i; k > 0 && !beyond(pq - proj_[k - 1], t2); --k)
+    if (sq_dist(q, vec_.data() + (k - 1) * static_cast<std::size_t>(dims_), dims_) <= t2) out.push_back(item_[k - 1]);
+  std::sort(out.begin(), out.end());
+}
+
 std::vector<std::vector<std::uint32_t>> threshold_edges(const PostureSet& set,
                                                         std::span<const int> nodes,
                                                         double threshold) {
   const std::size_t m = nodes.size();
   std::vector<std::vector<std::uint32_t>> adj(m);
   const float t2 = static_cast<float>(threshold * threshold);
-  for (std::size_t i = 0; i < m; ++i)
-    for (std::size_t j = i + 1; j < m; ++j)
-      if (sq_dist(set.vec(nodes[i]).data(), set.vec(nodes[j]).data(), set.dims) <= t2) {
-        adj[i].push_back(static_cast<std::uint32_t>(j));
-        adj[j].push_back(static_cast<std::uint32_t>(i));
-      }
-  for (auto& a : adj) std::sort(a.begin(), a.end());
+  const PostureIndex index(set, nodes);
+  std::vector<std::uint32_t> near;
+  for (std::size_t i = 0; i < m; ++i) {
+    index.within(set.vec(nodes[i]).data(), t2, near);
+    for (std::uint32_t j : near)
+      if (j != i) adj[i].push_back(j);
+  }
   return adj;
 }
 
@@ -116,6 +203,7 @@ std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const 
   const Vec3 v = norm(view_dir) > 0 ? normalized(view_dir) : Vec3{0, 0, 1};
   std::vector<float> turned(d), mirrored(d);
   std::vector<std::uint32_t> out(2 * m);
+  const PostureIndex index(set, nodes);
   for (std::size_t i = 0; i < m; ++i) {
     const auto p = set.vec(nodes[i]);
     for (std::size_t j = 0; j < nj; ++j) {
@@ -126,13 +214,8 @@ std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const 
       mirrored[3 * k] = static_cast<float>(r.x), mirrored[3 * k + 1] = static_cast<float>(r.y);
       mirrored[3 * k + 2] = static_cast<float>(r.z);
     }
-    float bt = std::numeric_limits<float>::infinity(), bm = bt;
-    for (std::size_t k = 0; k < m; ++k) {
-      const float* q = set.vec(nodes[k]).data();
-      const float dt = sq_dist(turned.data(), q, set.dims), dm = sq_dist(mirrored.data(), q, set.dims);
-      if (dt < bt) bt = dt, out[2 * i] = static_cast<std::uint32_t>(k);
-      if (dm < bm) bm = dm, out[2 * i + 1] = static_cast<std::uint32_t>(k);
-    }
+    out[2 * i] = static_cast<std::uint32_t>(index.nearest(turned.data()));
+    out[2 * i + 1] = static_cast<std::uint32_t>(index.nearest(mirrored.data()));
   }
   return out;
 }
@@ -154,14 +237,10 @@ void bound_degree(const PostureSet& set, std::span<const int> nodes, int k,
     for (std::size_t t = 0; t < keep; ++t) link(static_cast<std::uint32_t>(i), near[t].second);
   }
   // Temporal edges: every posture's nearest node, consecutive postures of one clip linked.
+  const PostureIndex index(set, nodes);
   std::uint32_t prev = 0;
   for (int p = 0; p < set.size(); ++p) {
-    float best = std::numeric_limits<float>::infinity();
-    std::uint32_t node = 0;
-    for (std::size_t i = 0; i < m; ++i) {
-      const float d = sq_dist(set.vec(p).data(), set.vec(nodes[i]).data(), set.dims);
-      if (d < best) best = d, node = static_cast<std::uint32_t>(i);
-    }
+    const std::uint32_t node = m ? static_cast<std::uint32_t>(index.nearest(set.vec(p).data())) : 0;
     if (p > 0 && set.clip[static_cast<std::size_t>(p)] == set.clip[static_cast<std::size_t>(p - 1)]) link(prev, node);
     prev = node;
   }

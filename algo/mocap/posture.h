@@ -75,6 +75,30 @@ std::vector<std::uint32_t> posture_twins(const PostureSet& set, std::span<const 
 void bound_degree(const PostureSet& set, std::span<const int> nodes, int k,
                   std::vector<std::vector<std::uint32_t>>& adj);
 
+// Exact nearest-posture queries over a fixed set of posture vectors, faster than a linear scan:
+// the vectors are sorted by their projection on the set's principal axis, and a query scans
+// outwards from its own projection until the projection gap alone exceeds the best distance
+// found (a projection on a unit vector never exceeds the distance). Distances are the same
+// float sums as posture_distance squared, and ties go to the lower index, so every answer is
+// the linear scan's (the stopping test keeps a margin for rounding).
+class PostureIndex {
+ public:
+  // Indexes rows[k] (a posture index into `set`) as item k.
+  PostureIndex(const PostureSet& set, std::span<const int> rows);
+  // The item nearest q (dims floats), ties to the lower item; -1 when empty.
+  int nearest(const float* q) const;
+  // Every item within squared distance t2 of q (<= t2), in ascending order, into out.
+  void within(const float* q, float t2, std::vector<std::uint32_t>& out) const;
+
+ private:
+  int dims_ = 0;
+  std::vector<float> vec_;           // items' vectors in sorted order, dims_ each
+  std::vector<double> proj_;         // items' projections, ascending
+  std::vector<std::uint32_t> item_;  // sorted position -> item
+  std::vector<double> mean_, axis_;
+  double project(const float* q) const;
+};
+
 // The posture closest to the skeleton's zero-rotation pose (the T-pose in CMU data).
 int find_tpose(const PostureSet& set);
 
