@@ -258,7 +258,10 @@ void frame_pipeline_on(benchmark::State& st, const Graph& g, bool cues) {
   const auto& c = p.tracker().counters().cascade;
   st.counters["nodes"] = g.node_count();
   st.counters["degree"] = 2.0 * g.edge_count() / g.node_count();
-  st.counters["cand/frame"] = static_cast<double>(c.candidates) / static_cast<double>(p.tracker().counters().frames);
+  const double frames = static_cast<double>(p.tracker().counters().frames);
+  st.counters["cand/frame"] = static_cast<double>(c.candidates) / frames;
+  st.counters["full/frame"] = static_cast<double>(c.full) / frames;
+  st.counters["states/frame"] = static_cast<double>(c.survivors) / frames;
 }
 
 const int kPerGraphBenchmarks = [] {

@@ -121,7 +121,7 @@ TEST(BoundedRead, RefusesFilesOverTheirCapBeforeReading) {
 // (1): width x height wraps in 32 bits (0x40000010 x 4 = 0x40) with a valid checksum and
 // sections sized for the wrapped product. Loading used to succeed, then image_stats crashed.
 TEST(GraphOverflow, CanonicalSizeProductIsCheckedIn64Bits) {
-  auto built = make_graph(test::small_contents(3, {8, 12}));
+  auto built = make_graph(test::small_contents(3, {8, 12}), 2);  // version 2 has a COARSE section to resize
   ASSERT_TRUE(built.ok()) << built.error();
   std::vector<std::uint8_t> b(built->bytes().begin(), built->bytes().end());
   auto u32 = [&](std::size_t at) -> std::uint32_t& { return *reinterpret_cast<std::uint32_t*>(b.data() + at); };

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "algo/mocap/posture.h"
 #include "test_support.h"
 
 using namespace posegraph;
@@ -22,7 +23,44 @@ std::vector<std::uint8_t> good_bytes() {
 }
 }  // namespace
 
-TEST(GraphFile, RoundTripsEveryField) {
+namespace {
+// The joint positions the loader must give: forward kinematics of the channels it returns.
+std::vector<float> fk_positions(const Graph& g, int node) {
+  std::vector<double> frame(g.channels(node).begin(), g.channels(node).end());
+  std::vector<Vec3> scratch(g.skeleton().joints.size());
+  std::vector<float> out(3 * g.skeleton().joints.size());
+  posture_vector(g.skeleton(), frame, g.meta().scale, scratch, out);
+  return out;
+}
+
+// Images, statistics (recomputed by hand) and the ring's edges, the same in every version.
+void expect_images_stats_and_ring(const Graph& g, const GraphContents& c) {
+  for (int i = 0; i < g.node_count(); ++i) {
+    EXPECT_EQ(0, std::memcmp(g.image(i), c.images.data() + i * 96, 96));
+    std::uint64_t s = 0, sq = 0;
+    for (int k = 0; k < 96; ++k) s += c.images[i * 96 + k], sq += c.images[i * 96 + k] * c.images[i * 96 + k];
+    EXPECT_EQ(g.stats(i).sum, s);
+    EXPECT_EQ(g.stats(i).sumsq, sq);
+    EXPECT_EQ(g.stats(i).norm, isqrt64(96 * sq - s * s));
+    std::vector<std::uint16_t> coarse(static_cast<std::size_t>(g.coarse_count()));
+    const NodeStats again = image_stats(c.images.data() + i * 96, g.canonical(), coarse.data());
+    EXPECT_EQ(g.stats(i).residual, again.residual);
+    EXPECT_EQ(0, std::memcmp(g.coarse(i), coarse.data(), coarse.size() * 2));
+    ASSERT_EQ(g.neighbours(i).size(), 2u);
+    const auto a = static_cast<std::uint32_t>((i + 1) % 7), b = static_cast<std::uint32_t>((i + 6) % 7);
+    EXPECT_EQ(g.neighbours(i)[0], std::min(a, b));
+    EXPECT_EQ(g.neighbours(i)[1], std::max(a, b));
+  }
+}
+}  // namespace
+
+// Was RoundTripsEveryField, which compared every stored field bit for bit. Version 3 stores
+// the channels as int16 over each channel's range and computes the joint positions, the image
+// statistics and both ends of each edge at load (issue 9: at most 2 KB a node), so this test
+// now checks the channels to within half a quantisation step, the positions against forward
+// kinematics of those channels, and the rest exactly as before. The bit-exact round trip of
+// every stored field is RoundTripsEveryFieldOfVersion2 below.
+TEST(GraphFile, RoundTripsStoredFieldsAndDerivesTheRest) {
   const GraphContents c = test::small_contents(7, {8, 12});
   auto built = make_graph(c);
   ASSERT_TRUE(built.ok()) << built.error();
@@ -37,20 +75,57 @@ TEST(GraphFile, RoundTripsEveryField) {
   EXPECT_TRUE(g->skeleton().same_structure(c.skeleton));
   EXPECT_EQ(g->skeleton().joints[1].end_site.y, 3);
   EXPECT_EQ(g->camera(), c.camera);
+  int inexact = 0;
   for (int i = 0; i < 7; ++i) {
-    for (int k = 0; k < 9; ++k) EXPECT_EQ(g->channels(i)[k], c.channels[i * 9 + k]);
-    for (int k = 0; k < 6; ++k) EXPECT_EQ(g->positions(i)[k], c.positions[i * 6 + k]);
-    EXPECT_EQ(0, std::memcmp(g->image(i), c.images.data() + i * 96, 96));
-    // Statistics recomputed by hand.
-    std::uint64_t s = 0, sq = 0;
-    for (int k = 0; k < 96; ++k) s += c.images[i * 96 + k], sq += c.images[i * 96 + k] * c.images[i * 96 + k];
-    EXPECT_EQ(g->stats(i).sum, s);
-    EXPECT_EQ(g->stats(i).sumsq, sq);
-    EXPECT_EQ(g->stats(i).norm, isqrt64(96 * sq - s * s));
-    EXPECT_EQ(g->neighbours(i).size(), 2u);
+    for (int k = 0; k < 9; ++k) {
+      // Channel k spans [k, 60 + k] over the 7 nodes: a step of 60 / 65534.
+      const float want = c.channels[i * 9 + k];
+      EXPECT_NEAR(g->channels(i)[k], want, 0.5 * 60.0 / 65534 * (1 + 1e-5) + 1e-6 * std::fabs(want)) << i << " " << k;
+      inexact += g->channels(i)[k] != want;
+    }
+    const std::vector<float> fk = fk_positions(*g, i);
+    ASSERT_EQ(g->positions(i).size(), fk.size());
+    for (std::size_t k = 0; k < fk.size(); ++k) EXPECT_EQ(g->positions(i)[k], fk[k]);
   }
+  EXPECT_GT(inexact, 0);  // they are quantised, not stored as they were
+  expect_images_stats_and_ring(*g, c);
   EXPECT_GT(g->bytes_per_node(), 96u);
   std::filesystem::remove(p);
+}
+
+TEST(GraphFile, RoundTripsEveryFieldOfVersion2) {
+  const GraphContents c = test::small_contents(7, {8, 12});
+  auto built = make_graph(c, 2);
+  ASSERT_TRUE(built.ok()) << built.error();
+  std::uint32_t version = 0;
+  std::memcpy(&version, built->bytes().data() + 8, 4);
+  EXPECT_EQ(version, 2u);
+  auto g = Graph::from_bytes({built->bytes().begin(), built->bytes().end()}, "v2.pgraph");
+  ASSERT_TRUE(g.ok()) << g.error();
+  EXPECT_EQ(g->edge_count(), 7);
+  for (int i = 0; i < 7; ++i) {
+    for (int k = 0; k < 9; ++k) EXPECT_EQ(g->channels(i)[k], c.channels[i * 9 + k]);
+    const std::vector<float> fk = fk_positions(*g, i);
+    for (std::size_t k = 0; k < fk.size(); ++k) EXPECT_EQ(g->positions(i)[k], fk[k]);
+  }
+  expect_images_stats_and_ring(*g, c);
+}
+
+TEST(GraphFile, Version3IsSmallerAndScoresAlike) {
+  // The same contents in both versions: the same statistics and edges, so the matcher and the
+  // path see the same graph; version 3 is smaller.
+  const GraphContents c = test::small_contents(40, {32, 48}, 4);
+  auto g2 = make_graph(c, 2), g3 = make_graph(c);
+  ASSERT_TRUE(g2.ok() && g3.ok());
+  // Per node, version 3 leaves out 24 bytes of positions, 18 of channels, 32 of statistics,
+  // 192 of coarse sums and 8 of edges (a ring, one end of each edge instead of both).
+  EXPECT_LT(g3->bytes().size() + 40 * 250, g2->bytes().size());
+  for (int i = 0; i < 40; ++i) {
+    EXPECT_EQ(0, std::memcmp(&g2->stats(i), &g3->stats(i), sizeof(NodeStats)));
+    EXPECT_EQ(0, std::memcmp(g2->coarse(i), g3->coarse(i), static_cast<std::size_t>(g2->coarse_count()) * 2));
+    ASSERT_TRUE(std::ranges::equal(g2->neighbours(i), g3->neighbours(i))) << i;
+  }
+  EXPECT_TRUE(std::ranges::equal(g2->adjacency_offsets(), g3->adjacency_offsets()));
 }
 
 TEST(GraphFile, IsqrtIsExactFloor) {
@@ -166,9 +241,9 @@ TEST(GraphFile, PartLabelsAndTwinsRoundTrip) {
 }
 
 TEST(GraphFile, ReadsVersionOneFiles) {
-  // A version-1 file is this format without the PARTS and TWINS sections.
+  // A version-1 file is version 2 without the PARTS and TWINS sections.
   const GraphContents c = test::small_contents(5, {8, 12});
-  auto g = make_graph(c);
+  auto g = make_graph(c, 2);
   ASSERT_TRUE(g.ok()) << g.error();
   std::vector<std::uint8_t> b(g->bytes().begin(), g->bytes().end());
   std::uint64_t parts_at = 0;

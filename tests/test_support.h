@@ -86,7 +86,6 @@ inline GraphContents small_contents(int n, CanonicalSize size, unsigned seed = 1
   c.images.resize(static_cast<std::size_t>(n) * size.pixels());
   for (int i = 0; i < n; ++i) {
     for (int k = 0; k < 9; ++k) c.channels.push_back(static_cast<float>(i) * 10.0f + static_cast<float>(k));
-    for (int k = 0; k < 6; ++k) c.positions.push_back(static_cast<float>(i) + 0.1f * static_cast<float>(k));
     smooth_image(rng, size, c.images.data() + static_cast<std::size_t>(i) * size.pixels());
   }
   c.adjacency.resize(static_cast<std::size_t>(n));

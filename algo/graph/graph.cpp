@@ -1,17 +1,20 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "algo/graph/graph.h"
 
 #include "algo/core/read_file.h"
 #include "algo/graph/node_stats.h"
+#include "algo/mocap/posture.h"
 
 namespace posegraph {
 namespace {
@@ -34,15 +37,33 @@ enum SectionId : std::uint32_t {
   kAdj,
   kParts,
   kTwins,
-  kSectionCount = kTwins
+  kChannelRange,
+  kMaxSectionId = kChannelRange
 };
-constexpr std::uint32_t kVersion1Sections = kAdj;  // version 1 ended at ADJ
 const char* section_name(std::uint32_t id) {
   static const char* names[] = {"?",      "META",  "SKELETON", "CAMERA",      "CHANNELS", "POSITIONS",
                                 "IMAGES", "STATS", "COARSE",   "ADJ_OFFSETS", "ADJ",      "PARTS",
-                                "TWINS"};
-  return id <= kSectionCount ? names[id] : "?";
+                                "TWINS",  "CHANNEL_RANGE"};
+  return id <= kMaxSectionId ? names[id] : "?";
 }
+// The sections of each version, in file order. Version 1 ended at ADJ; version 2 added PARTS
+// and TWINS; version 3 stores no POSITIONS, STATS or COARSE (computed at load), its CHANNELS
+// are int16 over a CHANNEL_RANGE, and its ADJ holds each edge once.
+std::span<const std::uint32_t> version_sections(std::uint32_t version) {
+  static constexpr std::uint32_t v1[] = {kMeta,  kSkeleton, kCamera,     kChannels, kPositions,
+                                         kImages, kStats,   kCoarse,     kAdjOffsets, kAdj};
+  static constexpr std::uint32_t v2[] = {kMeta,  kSkeleton, kCamera,     kChannels, kPositions, kImages,
+                                         kStats, kCoarse,   kAdjOffsets, kAdj,      kParts,     kTwins};
+  static constexpr std::uint32_t v3[] = {kMeta,   kSkeleton,   kCamera, kChannels, kChannelRange,
+                                         kImages, kAdjOffsets, kAdj,    kParts,    kTwins};
+  switch (version) {
+    case 1: return v1;
+    case 2: return v2;
+    case 3: return v3;
+    default: return {};
+  }
+}
+constexpr int kChannelLevels = 32767;  // quantised channels run from -32767 to 32767
 
 static_assert(std::endian::native == std::endian::little,
               "graph files are little-endian and used in place; big-endian hosts are unsupported");
@@ -105,7 +126,8 @@ Error fail(const std::string& name, const std::string& what) {
 
 }  // namespace
 
-Result<Graph> make_graph(const GraphContents& c) {
+Result<Graph> make_graph(const GraphContents& c, std::uint32_t version) {
+  if (version != 2 && version != 3) return Error{"cannot write graph version " + std::to_string(version)};
   const std::size_t n = c.adjacency.size();
   const std::size_t ch = static_cast<std::size_t>(c.skeleton.channel_count);
   const std::size_t j = c.skeleton.joints.size();
@@ -114,7 +136,7 @@ Result<Graph> make_graph(const GraphContents& c) {
   if (c.canonical.width % kCoarseBlock || c.canonical.height % kCoarseBlock ||
       c.canonical.width <= 0 || c.canonical.height <= 0)
     return Error{"canonical size must be a positive multiple of 4 in both directions"};
-  if (c.channels.size() != n * ch || c.positions.size() != n * j * 3 || c.images.size() != n * px ||
+  if (c.channels.size() != n * ch || c.images.size() != n * px ||
       (!c.parts.empty() && c.parts.size() != n * static_cast<std::size_t>(colour_sample_count(c.canonical))) || (!c.twins.empty() && c.twins.size() != 2 * n))
     return Error{"graph contents have inconsistent sizes"};
   for (std::uint8_t l : c.parts)
@@ -122,11 +144,24 @@ Result<Graph> make_graph(const GraphContents& c) {
   for (std::uint32_t t : c.twins)
     if (t >= n) return Error{"twin node " + std::to_string(t) + " out of range"};
   if (c.meta.tpose_node >= n) return Error{"T-pose node out of range"};
+  for (float v : c.channels)
+    if (!std::isfinite(v)) return Error{"a channel value is not finite"};
+  // Undirected edges, each once (lower end first), sorted.
+  std::vector<std::vector<std::uint32_t>> half(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t v : c.adjacency[i]) {
+      if (v >= n || v == i) return Error{"adjacency of node " + std::to_string(i) + " is invalid"};
+      half[std::min<std::size_t>(i, v)].push_back(static_cast<std::uint32_t>(std::max<std::size_t>(i, v)));
+    }
+  for (auto& l : half) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+  }
 
   const std::size_t stride = (px + 31) / 32 * 32;
   const std::size_t coarse_n = px / (kCoarseBlock * kCoarseBlock);
 
-  std::array<Writer, kSectionCount + 1> sec;
+  std::array<Writer, kMaxSectionId + 1> sec;
   {
     Writer& w = sec[kMeta];
     w.put(c.meta.scale), w.put(c.meta.fps), w.put(c.meta.node_threshold), w.put(c.meta.edge_threshold);
@@ -158,25 +193,61 @@ Result<Graph> make_graph(const GraphContents& c) {
     for (const Vec3& v : {c.camera.position, c.camera.look_at, c.camera.up})
       w.put(v.x), w.put(v.y), w.put(v.z);
   }
-  sec[kChannels].bytes(c.channels.data(), c.channels.size() * sizeof(float));
-  sec[kPositions].bytes(c.positions.data(), c.positions.size() * sizeof(float));
+  if (version == 3) {
+    // Each channel over its own range: value = offset + step * q, |q| <= 32767, so a value is
+    // kept to within half a step (rotations in degrees: about 0.003 degrees).
+    std::vector<std::int16_t> q(n * ch);
+    for (std::size_t k = 0; k < ch; ++k) {
+      float lo = c.channels[k], hi = lo;
+      for (std::size_t i = 0; i < n; ++i) lo = std::min(lo, c.channels[i * ch + k]), hi = std::max(hi, c.channels[i * ch + k]);
+      const float offset = static_cast<float>((static_cast<double>(lo) + hi) / 2);
+      // A hair over the exact step, so that rounding the step to float never pushes q past the limit.
+      float step = static_cast<float>((static_cast<double>(hi) - lo) / (2 * kChannelLevels) * (1 + 1e-6));
+      if (!std::isfinite(step)) return Error{"channel " + std::to_string(k) + " has too wide a range"};
+      if (hi > lo && step == 0) step = std::numeric_limits<float>::min();
+      sec[kChannelRange].put(offset), sec[kChannelRange].put(step);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double v = step > 0 ? (static_cast<double>(c.channels[i * ch + k]) - offset) / step : 0;
+        q[i * ch + k] = static_cast<std::int16_t>(std::clamp<long>(std::lround(v), -kChannelLevels, kChannelLevels));
+      }
+    }
+    sec[kChannels].bytes(q.data(), q.size() * sizeof(std::int16_t));
+  } else {
+    sec[kChannels].bytes(c.channels.data(), c.channels.size() * sizeof(float));
+    std::vector<Vec3> scratch(j);
+    std::vector<double> frame(ch);
+    std::vector<float> pos(3 * j);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t k = 0; k < ch; ++k) frame[k] = c.channels[i * ch + k];
+      posture_vector(c.skeleton, frame, c.meta.scale, scratch, pos);
+      sec[kPositions].bytes(pos.data(), pos.size() * sizeof(float));
+    }
+  }
   std::vector<std::uint16_t> coarse(coarse_n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* img = c.images.data() + i * px;
     sec[kImages].bytes(img, px);
     sec[kImages].out.resize((i + 1) * stride, 0);
-    const NodeStats s = image_stats(img, c.canonical, coarse.data());
-    sec[kStats].put(s);
-    sec[kCoarse].bytes(coarse.data(), coarse_n * sizeof(std::uint16_t));
+    if (version == 2) {
+      const NodeStats s = image_stats(img, c.canonical, coarse.data());
+      sec[kStats].put(s);
+      sec[kCoarse].bytes(coarse.data(), coarse_n * sizeof(std::uint16_t));
+    }
   }
+  // Version 3: each edge once, at its lower end; version 2: at both ends.
+  std::vector<std::vector<std::uint32_t>> full;
+  if (version == 2) {
+    full.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t v : half[i]) full[i].push_back(v), full[v].push_back(static_cast<std::uint32_t>(i));
+    for (auto& l : full) std::sort(l.begin(), l.end());
+  }
+  const auto& lists = version == 3 ? half : full;
   std::uint32_t off = 0;
   for (std::size_t i = 0; i < n; ++i) {
     sec[kAdjOffsets].put(off);
-    for (std::uint32_t v : c.adjacency[i]) {
-      if (v >= n || v == i) return Error{"adjacency of node " + std::to_string(i) + " is invalid"};
-      sec[kAdj].put(v);
-    }
-    off += static_cast<std::uint32_t>(c.adjacency[i].size());
+    for (std::uint32_t v : lists[i]) sec[kAdj].put(v);
+    off += static_cast<std::uint32_t>(lists[i].size());
   }
   sec[kAdjOffsets].put(off);
   {
@@ -193,28 +264,29 @@ Result<Graph> make_graph(const GraphContents& c) {
     }
   }
 
+  const auto ids = version_sections(version);
   Writer file;
   file.out.resize(kHeaderSize, 0);
   const std::size_t table_at = file.out.size();
-  file.out.resize(table_at + kSectionCount * 24, 0);
+  file.out.resize(table_at + ids.size() * 24, 0);
   file.align();
-  std::array<std::uint64_t, kSectionCount + 1> offsets{};
-  for (std::uint32_t id = 1; id <= kSectionCount; ++id) {
+  std::array<std::uint64_t, kMaxSectionId + 1> offsets{};
+  for (std::uint32_t id : ids) {
     offsets[id] = file.out.size();
     file.bytes(sec[id].out.data(), sec[id].out.size());
     file.align();
   }
   Writer table;
-  for (std::uint32_t id = 1; id <= kSectionCount; ++id) {
+  for (std::uint32_t id : ids) {
     table.put(id), table.put(std::uint32_t{0}), table.put(offsets[id]);
     table.put(static_cast<std::uint64_t>(sec[id].out.size()));
   }
   std::memcpy(file.out.data() + table_at, table.out.data(), table.out.size());
   Writer hdr;
   hdr.bytes(kMagic, 8);
-  hdr.put(kGraphVersion), hdr.put(kByteOrderMark);
+  hdr.put(version), hdr.put(kByteOrderMark);
   hdr.put(static_cast<std::uint64_t>(file.out.size()));
-  hdr.put(static_cast<std::uint32_t>(kSectionCount)), hdr.put(std::uint32_t{0});
+  hdr.put(static_cast<std::uint32_t>(ids.size())), hdr.put(std::uint32_t{0});
   const std::uint64_t crc = crc32(file.out.data() + kHeaderSize, file.out.size() - kHeaderSize);
   hdr.put(crc);
   std::memcpy(file.out.data(), hdr.out.data(), hdr.out.size());
@@ -259,29 +331,34 @@ Status Graph::parse(const std::string& name) {
   std::uint32_t version = 0, bom = 0, nsec = 0, reserved = 0;
   std::uint64_t fsize = 0, crc = 0;
   h.get(version), h.get(bom), h.get(fsize), h.get(nsec), h.get(reserved), h.get(crc);
-  if (p[7] != kMagic[7] || (version != kGraphVersion && version != 1))
-    return fail(name, "graph file version " + std::to_string(version) + ", this program reads version " +
-                          std::to_string(kGraphVersion) + " (and 1); rebuild it with `posegraph build`");
+  if (p[7] != kMagic[7] || version_sections(version).empty())
+    return fail(name, "graph file version " + std::to_string(version) + ", this program reads versions 1 to " +
+                          std::to_string(kGraphVersion) + "; rebuild the graph with `posegraph build`");
   if (bom != kByteOrderMark) return fail(name, "byte-order mark is wrong (file is not little-endian?)");
   if (fsize != size_)
     return fail(name, "truncated or extended: header says " + std::to_string(fsize) + " bytes, file has " +
                           std::to_string(size_));
   if (crc32(p + kHeaderSize, size_ - kHeaderSize) != crc) return fail(name, "checksum mismatch (corrupt file)");
-  const std::uint32_t want_sections = version == 1 ? kVersion1Sections : kSectionCount;
-  if (nsec != want_sections) return fail(name, "unexpected section count " + std::to_string(nsec));
+  const auto want = version_sections(version);
+  if (nsec != want.size())
+    return fail(name, "unexpected section count " + std::to_string(nsec) + " for version " + std::to_string(version));
 
   struct Sec {
     std::uint64_t off = 0, size = 0;
+    bool seen = false;
   };
-  std::array<Sec, kSectionCount + 1> secs{};
+  std::array<Sec, kMaxSectionId + 1> secs{};
   Reader t(p + kHeaderSize, size_ - kHeaderSize);
   for (std::uint32_t i = 0; i < nsec; ++i) {
     std::uint32_t id = 0, res = 0;
     Sec s;
     if (!t.get(id) || !t.get(res) || !t.get(s.off) || !t.get(s.size)) return fail(name, "section table truncated");
-    if (id == 0 || id > want_sections) return fail(name, "unknown section id " + std::to_string(id));
+    if (std::find(want.begin(), want.end(), id) == want.end())
+      return fail(name, "unknown section id " + std::to_string(id) + " for version " + std::to_string(version));
+    if (secs[id].seen) return fail(name, std::string("section ") + section_name(id) + " listed twice");
     if (s.off % kAlign || s.off > size_ || s.size > size_ - s.off)
       return fail(name, std::string("section ") + section_name(id) + " lies outside the file");
+    s.seen = true;
     secs[id] = s;
   }
   // Sections lie inside the mapped file (checked above), so their sizes fit size_t on 32 bits.
@@ -359,28 +436,45 @@ Status Graph::parse(const std::string& name) {
     return {};
   };
   const std::uint64_t N = n;
-  if (Status s = need(kChannels, N * ch * 4); !s) return s;
-  if (Status s = need(kPositions, N * nj * 12); !s) return s;
+  const bool v3 = version >= 3;
+  derived_ = Derived{};
+  if (Status s = need(kChannels, N * ch * (v3 ? 2 : 4)); !s) return s;
+  if (v3) {
+    if (Status s = need(kChannelRange, std::uint64_t{ch} * 8); !s) return s;
+  } else {
+    if (Status s = need(kPositions, N * nj * 12); !s) return s;
+  }
   if (Status s = need(kImages, N * stride); !s) return s;
-  if (Status s = need(kStats, N * sizeof(NodeStats)); !s) return s;
-  if (Status s = need(kCoarse, N * coarse_n * 2); !s) return s;
+  if (!v3) {
+    if (Status s = need(kStats, N * sizeof(NodeStats)); !s) return s;
+    if (Status s = need(kCoarse, N * coarse_n * 2); !s) return s;
+  }
   if (Status s = need(kAdjOffsets, (N + 1) * 4); !s) return s;
-  channels_ = reinterpret_cast<const float*>(p + secs[kChannels].off);
-  positions_ = reinterpret_cast<const float*>(p + secs[kPositions].off);
   images_ = p + secs[kImages].off;
-  stats_ = reinterpret_cast<const NodeStats*>(p + secs[kStats].off);
-  coarse_ = reinterpret_cast<const std::uint16_t*>(p + secs[kCoarse].off);
-  adj_off_ = {reinterpret_cast<const std::uint32_t*>(p + secs[kAdjOffsets].off),
-              static_cast<std::size_t>(N + 1)};
-  if (adj_off_[0] != 0) return fail(name, "adjacency offsets do not start at 0");
+  const auto* off = reinterpret_cast<const std::uint32_t*>(p + secs[kAdjOffsets].off);
+  if (off[0] != 0) return fail(name, "adjacency offsets do not start at 0");
   for (std::uint32_t i = 0; i < n; ++i)
-    if (adj_off_[i + 1] < adj_off_[i]) return fail(name, "adjacency offsets decrease at node " + std::to_string(i));
-  if (Status s = need(kAdj, std::uint64_t{adj_off_[n]} * 4); !s) return s;
-  adj_ = {reinterpret_cast<const std::uint32_t*>(p + secs[kAdj].off), adj_off_[n]};
+    if (off[i + 1] < off[i]) return fail(name, "adjacency offsets decrease at node " + std::to_string(i));
+  if (Status s = need(kAdj, std::uint64_t{off[n]} * 4); !s) return s;
+  const auto* adj = reinterpret_cast<const std::uint32_t*>(p + secs[kAdj].off);
   for (std::uint32_t i = 0; i < n; ++i)
-    for (std::uint32_t k = adj_off_[i]; k < adj_off_[i + 1]; ++k)
-      if (adj_[k] >= n || adj_[k] == i)
+    for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
+      if (adj[k] >= n || adj[k] == i)
         return fail(name, "edge list of node " + std::to_string(i) + " names an invalid node");
+      // Version 3 lists each edge once, at its lower end, in ascending order.
+      if (v3 && (adj[k] < i || (k > off[i] && adj[k] <= adj[k - 1])))
+        return fail(name, "ADJ: edge list of node " + std::to_string(i) + " is not ascending above the node");
+    }
+  if (v3) {
+    if (Status s = derive(name, p + secs[kChannels].off, p + secs[kChannelRange].off, off, adj); !s) return s;
+  } else {
+    channels_ = reinterpret_cast<const float*>(p + secs[kChannels].off);
+    positions_ = reinterpret_cast<const float*>(p + secs[kPositions].off);
+    stats_ = reinterpret_cast<const NodeStats*>(p + secs[kStats].off);
+    coarse_ = reinterpret_cast<const std::uint16_t*>(p + secs[kCoarse].off);
+    adj_off_ = {off, static_cast<std::size_t>(N + 1)};
+    adj_ = {adj, off[n]};
+  }
   for (std::uint32_t i = 0; i < n; ++i)
     for (std::uint32_t c = 0; c < ch; ++c)
       if (!std::isfinite(channels_[std::size_t{i} * ch + c]))
@@ -398,6 +492,71 @@ Status Graph::parse(const std::string& name) {
   for (std::uint64_t k = 0; k < 2 * N; ++k)
     if (twins[k] >= n) return fail(name, "TWINS: node " + std::to_string(k / 2) + " names an invalid twin");
   parts_ = parts, twins_ = twins;
+  return {};
+}
+
+// Version 3: the channels from their quantised values, the joint positions by forward
+// kinematics, the image statistics and coarse sums, and both ends of every edge. Everything
+// named in the file has been bounds-checked by parse().
+Status Graph::derive(const std::string& name, const std::uint8_t* channels, const std::uint8_t* ranges,
+                     const std::uint32_t* half_off, const std::uint32_t* half_adj) {
+  const std::size_t n = static_cast<std::size_t>(n_), ch = static_cast<std::size_t>(skel_.channel_count);
+  const std::size_t nj = skel_.joints.size();
+  if (!(std::isfinite(meta_.scale) && meta_.scale > 0)) return fail(name, "META scale is not a positive number");
+  if (half_off[n] > (1u << 31) - 1) return fail(name, "ADJ: too many edges");
+  std::vector<float> offset(ch), step(ch);
+  for (std::size_t k = 0; k < ch; ++k) {
+    std::memcpy(&offset[k], ranges + 8 * k, 4), std::memcpy(&step[k], ranges + 8 * k + 4, 4);
+    if (!std::isfinite(offset[k]) || !std::isfinite(step[k]) || step[k] < 0 ||
+        !std::isfinite(std::fabs(offset[k]) + static_cast<double>(step[k]) * kChannelLevels))
+      return fail(name, "CHANNEL_RANGE of channel " + std::to_string(k) + " is invalid");
+  }
+  Derived& d = derived_;
+  d.channels.resize(n * ch);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < ch; ++k) {
+      std::int16_t q = 0;
+      std::memcpy(&q, channels + 2 * (i * ch + k), 2);
+      if (q < -kChannelLevels) return fail(name, "CHANNELS: node " + std::to_string(i) + " has an invalid value");
+      d.channels[i * ch + k] = static_cast<float>(static_cast<double>(offset[k]) + static_cast<double>(step[k]) * q);
+    }
+  d.positions.resize(n * nj * 3);
+  std::vector<Vec3> scratch(nj);
+  std::vector<double> frame(ch);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < ch; ++k) frame[k] = d.channels[i * ch + k];
+    const std::span<float> out{d.positions.data() + i * nj * 3, nj * 3};
+    posture_vector(skel_, frame, meta_.scale, scratch, out);
+    for (float v : out)
+      if (!std::isfinite(v)) return fail(name, "node " + std::to_string(i) + ": joint positions are not finite");
+  }
+  d.stats.resize(n);
+  d.coarse.resize(n * static_cast<std::size_t>(coarse_n_));
+  for (std::size_t i = 0; i < n; ++i)
+    d.stats[i] = image_stats(image(static_cast<int>(i)), canon_, d.coarse.data() + i * static_cast<std::size_t>(coarse_n_));
+  // Both ends of every edge: node v lists its lower neighbours (in ascending order, as the
+  // nodes below it are visited in order), then its own list, all above it: sorted.
+  d.adj_off.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = half_off[i]; k < half_off[i + 1]; ++k) ++d.adj_off[i + 1], ++d.adj_off[half_adj[k] + 1];
+  for (std::size_t i = 0; i < n; ++i) d.adj_off[i + 1] += d.adj_off[i];
+  d.adj.resize(d.adj_off[n]);
+  std::vector<std::uint32_t> fill(d.adj_off.begin(), d.adj_off.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t k = half_off[i]; k < half_off[i + 1]; ++k) {
+      const std::uint32_t v = half_adj[k];
+      d.adj[fill[v]++] = static_cast<std::uint32_t>(i);
+    }
+  }
+  // The lower neighbours went in first (above); now each node's own list after them.
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = half_off[i]; k < half_off[i + 1]; ++k) d.adj[fill[i]++] = half_adj[k];
+  channels_ = d.channels.data();
+  positions_ = d.positions.data();
+  stats_ = d.stats.data();
+  coarse_ = d.coarse.data();
+  adj_off_ = d.adj_off;
+  adj_ = d.adj;
   return {};
 }
 

@@ -3,16 +3,21 @@
 // with a single read and used in place (structure-of-arrays, 64-byte aligned sections, so the
 // matcher streams node images and statistics without any per-frame decoding).
 //
-// File layout (version 2, all integers little-endian, see docs/graph-format.md):
+// File layout (version 3, all integers little-endian, see docs/graph-format.md):
 //   header (64 bytes): magic "PSGRAPH1", u32 version, u32 byte-order mark 0x01020304,
 //     u64 file size, u32 section count, u32 reserved, u64 CRC-32 of bytes [64, size),
 //     then 24 reserved bytes
 //   section table: per section {u32 id, u32 reserved, u64 offset, u64 size}
-//   sections: META, SKELETON, CAMERA, CHANNELS (N x C float32), POSITIONS (N x J x 3 float32),
-//     IMAGES (N x stride uint8), STATS (N x NodeStats), COARSE (N x coarse uint16),
-//     ADJ_OFFSETS ((N + 1) x uint32), ADJ ((2 E) x uint32), PARTS (N x parts stride bytes, 4-bit
-//     part labels on the colour-sample grid), TWINS (N x 2 uint32: heading twin, mirror twin). Version-1 files (no PARTS,
-//     no TWINS) still load: no part labels, every node its own twin.
+//   sections: META, SKELETON, CAMERA, CHANNELS (N x C int16, each channel quantised over its
+//     range), CHANNEL_RANGE (C x {f32 offset, f32 step}), IMAGES (N x stride uint8),
+//     ADJ_OFFSETS ((N + 1) x uint32), ADJ (E x uint32: each edge once, at its lower end), PARTS
+//     (N x parts stride bytes, 4-bit part labels on the colour-sample grid), TWINS (N x 2
+//     uint32: heading twin, mirror twin).
+// What can be computed from those is computed at load instead of stored: the joint positions
+// (forward kinematics of the channels), the image statistics and coarse sums, and both ends
+// of every edge. Version-2 files (float channels, stored positions, statistics, coarse sums and
+// two-way edge lists) and version-1 files (version 2 without PARTS and TWINS: no part labels,
+// every node its own twin) still load and are used in place.
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -30,7 +35,7 @@
 
 namespace posegraph {
 
-inline constexpr std::uint32_t kGraphVersion = 2;
+inline constexpr std::uint32_t kGraphVersion = 3;
 struct GraphMeta {
   double scale = kCmuMetresPerUnit;  // metres per BVH unit of the skeleton
   double fps = 30;          // rate the postures were sampled at
@@ -44,6 +49,11 @@ struct GraphMeta {
 class Graph {
  public:
   Graph() = default;
+  // Views point into the graph's own storage: movable, not copyable.
+  Graph(Graph&&) = default;
+  Graph& operator=(Graph&&) = default;
+  Graph(const Graph&) = delete;
+  Graph& operator=(const Graph&) = delete;
   // Loads and validates (size, magic, version, byte order, checksum, section bounds, every
   // count and index). Errors name the file and what is wrong.
   static Result<Graph> load(const std::string& path);
@@ -111,6 +121,8 @@ class Graph {
     const std::uint8_t* data() const { return reinterpret_cast<const std::uint8_t*>(words.data()); }
   };
   Status parse(const std::string& name);
+  Status derive(const std::string& name, const std::uint8_t* channels, const std::uint8_t* ranges,
+                const std::uint32_t* half_off, const std::uint32_t* half_adj);
 
   AlignedBuffer buf_;
   std::size_t size_ = 0;
@@ -127,6 +139,14 @@ class Graph {
   const std::uint8_t* parts_ = nullptr;
   const std::uint32_t* twins_ = nullptr;
   std::span<const std::uint32_t> adj_off_, adj_;
+  // Version 3: what the file does not store, computed by the loader (empty for versions 1-2,
+  // which are used in place).
+  struct Derived {
+    std::vector<float> channels, positions;
+    std::vector<NodeStats> stats;
+    std::vector<std::uint16_t> coarse;
+    std::vector<std::uint32_t> adj_off, adj;
+  } derived_;
 };
 
 // Everything needed to write a graph file, in node order.
@@ -135,16 +155,16 @@ struct GraphContents {
   CameraModel camera;
   GraphMeta meta;
   CanonicalSize canonical;
-  std::vector<float> channels;               // N x C
-  std::vector<float> positions;              // N x J x 3
+  std::vector<float> channels;               // N x C (stored to within half a step of its range / 65534)
   std::vector<std::uint8_t> images;          // N x pixels (quantised distance images)
   std::vector<std::uint8_t> parts;           // N x colour samples PartLabel values, or empty
   std::vector<std::uint32_t> twins;          // N x 2 (heading, mirror), or empty (themselves)
-  std::vector<std::vector<std::uint32_t>> adjacency;
+  std::vector<std::vector<std::uint32_t>> adjacency;  // undirected: an edge at either end joins both
 };
 
-// Computes the statistics and serialises. Fails on inconsistent sizes.
-Result<Graph> make_graph(const GraphContents& c);
+// Serialises (the current version, or version 2 for tests of old files: then with the joint
+// positions, statistics and coarse sums computed here and stored). Fails on inconsistent sizes.
+Result<Graph> make_graph(const GraphContents& c, std::uint32_t version = kGraphVersion);
 
 // Rewrites the header's file size and checksum to match BYTES (no-op below the 64-byte
 // header): lets tests and the fuzzer build files that get past the checksum check.

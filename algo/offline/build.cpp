@@ -46,7 +46,6 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   const std::size_t n = nodes.size(), ch = static_cast<std::size_t>(set.skeleton.channel_count);
   const std::size_t px = static_cast<std::size_t>(opt.canonical.pixels());
   c.channels.resize(n * ch);
-  c.positions.resize(n * static_cast<std::size_t>(set.dims));
   c.images.resize(n * px);
   const int gw = opt.canonical.width / kColourStep, gh = opt.canonical.height / kColourStep;
   const std::size_t ns = static_cast<std::size_t>(gw * gh);
@@ -70,8 +69,6 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   for (std::size_t i = 0; i < n; ++i) {
     const auto chan = set.chan(nodes[i]);
     for (std::size_t k = 0; k < ch; ++k) c.channels[i * ch + k] = static_cast<float>(chan[k]);
-    const auto v = set.vec(nodes[i]);
-    std::copy(v.begin(), v.end(), c.positions.begin() + static_cast<std::ptrdiff_t>(i * set.dims));
   }
 
   // Render and encode one silhouette per node, in parallel (each worker owns its scratch).
