@@ -14,11 +14,12 @@ add_library(posegraph_daemon STATIC
   status_lines.cpp
   status_word.cpp
   plate_keeper.cpp
+  setup_monitor.cpp
   vision.cpp)
 target_include_directories(posegraph_daemon PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(posegraph_daemon
   PUBLIC posegraph_track posegraph_hal posegraph_log posegraph_modbus PkgConfig::SYSTEMD
-  PRIVATE posegraph_flags posegraph_toml)
+  PRIVATE posegraph_flags posegraph_toml posegraph_offline)
 
 add_executable(posegraphd main.cpp)
 target_link_libraries(posegraphd PRIVATE posegraph_daemon posegraph_flags CLI11::CLI11)

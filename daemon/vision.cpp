@@ -9,6 +9,7 @@
 #include "daemon/daemon.h"
 #include "daemon/modbus/server.h"
 #include "daemon/plate_keeper.h"
+#include "daemon/setup_monitor.h"
 #include "daemon/status_lines.h"
 #include "hal/log/log.h"
 
@@ -33,9 +34,11 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
 // The vision loop's state, owned by the vision thread.
 struct Daemon::Vision {
   Vision(const Graph& graph, const DaemonConfig& cfg)
-      : pipeline(graph, pipeline_options(cfg)), plate(cfg, graph.camera().width, graph.camera().height) {}
+      : pipeline(graph, pipeline_options(cfg)), plate(cfg, graph.camera().width, graph.camera().height),
+        setup(graph) {}
   FramePipeline pipeline;
   PlateKeeper plate;
+  SetupMonitor setup;  // check-setup's checks on the first frames: log and STATUS
   std::uint64_t input_since = 0;  // when the REACQUIRE input went active
   bool input_long = false;        // held long enough: a plate was requested
   std::unique_ptr<StatusLines> lines;  // nullptr: no GPIO (or it failed to open)
@@ -83,6 +86,7 @@ void Daemon::take_control_requests(Vision& v) {
   if (control_.learn_plate.exchange(false)) {
     log(LogLevel::Info, "vision", "plate requested over Modbus: learning a new clean plate once nobody is in view");
     v.plate.request();
+    v.setup.restart_scene();
   }
 }
 
@@ -102,6 +106,7 @@ void Daemon::poll_reacquire_input(Vision& v) {
     v.input_long = true;
     log(LogLevel::Info, "vision", "REACQUIRE input held 2 s: learning a new clean plate");
     v.plate.request();
+    v.setup.restart_scene();
   }
   v.input_level = level;
 }
@@ -111,6 +116,7 @@ void Daemon::process_frame(Vision& v, QueuedFrame& f) {
   TrackOutput out;
   const bool got = v.pipeline.process(f.view, out);
   v.plate.on_frame(f.view, v.pipeline.segment_status(), v.pipeline.segmenter());
+  v.setup.on_frame(f.view, v.pipeline, got ? &out : nullptr);
   const std::uint64_t captured = f.timestamp_ns;
   queue_.done(&f);
   ++v.sequence;
@@ -178,13 +184,13 @@ void Daemon::notify_status(Vision& v, std::uint64_t now, const StatusWord& w) {
   const double camera_fps = secs > 0 ? static_cast<double>(captured - v.captured_at_note) / secs : 0.0;
   const double tracked_fps = secs > 0 ? static_cast<double>(processed - v.processed_at_note) / secs : 0.0;
   v.captured_at_note = captured, v.processed_at_note = processed;
-  char note[256];
+  char note[320];
   if (w.error != ErrorCode::None)
     std::snprintf(note, sizeof note, "STATUS=fault: %s", error_code_name(w.error));
   else
     std::snprintf(note, sizeof note,
                   "STATUS=%s, node %u, confidence %.2f, %u frames, %u dropped, camera %.1f fps, tracked %.1f fps, "
-                  "modbus %d clients %llu evicted, plate %s%s",
+                  "modbus %d clients %llu evicted, plate %s%s, setup %s",
                   (w.bits & kStatusBadFrame)   ? "bad frame"
                   : (w.bits & kStatusTracking) ? "tracking"
                   : (w.bits & kStatusNoPerson) ? "no person"
@@ -192,7 +198,8 @@ void Daemon::notify_status(Vision& v, std::uint64_t now, const StatusWord& w) {
                   v.snap.node, v.snap.confidence / 10000.0, v.snap.sequence, v.snap.dropped, camera_fps, tracked_fps,
                   modbus_ ? modbus_->counters().clients : 0,
                   static_cast<unsigned long long>(modbus_ ? modbus_->counters().evicted : 0),
-                  plate_state_name(v.pipeline.segmenter().plate_state()), v.plate.learning() ? " (learning)" : "");
+                  plate_state_name(v.pipeline.segmenter().plate_state()), v.plate.learning() ? " (learning)" : "",
+                  v.setup.summary());
   parts_.notifier.notify(note);
   v.last_status_note = now;
 }

@@ -8,12 +8,17 @@
 #include <functional>
 #include <thread>
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include "algo/mocap/motion_gen.h"
 #include "algo/offline/build.h"
 #include "algo/offline/clip_renderer.h"
 #include "algo/track/frame_pipeline.h"
 #include "daemon/daemon.h"
 #include "daemon/mock/recording_notifier.h"
+#include "daemon/setup_monitor.h"
+#include "hal/log/log.h"
 #include "daemon/modbus/registers.h"
 #include "hal/mock/mock_camera.h"
 #include "hal/mock/mock_clock.h"
@@ -275,4 +280,98 @@ TEST(Daemon, GarbageAndWrongSizeFrames) {
   ASSERT_TRUE(eventually([&] { return cam.bad_frames() >= 20 && d.frames_processed() > 40; }));
   EXPECT_TRUE(d.snapshots().read().status & kStatusOnline);
   d.stop();
+}
+
+namespace {
+// The daemon's log, written to a temporary file while in scope.
+class LogFile {
+ public:
+  LogFile() : fd_(::memfd_create("posegraph-test-log", MFD_CLOEXEC)) { set_log_fd(fd_); }
+  ~LogFile() {
+    set_log_fd(2);
+    ::close(fd_);
+  }
+  std::string text() const {
+    std::string s;
+    char buf[4096];
+    for (off_t at = 0;;) {
+      const ssize_t n = ::pread(fd_, buf, sizeof buf, at);
+      if (n <= 0) break;
+      s.append(buf, static_cast<std::size_t>(n));
+      at += n;
+    }
+    return s;
+  }
+
+ private:
+  int fd_;
+};
+
+bool any_note_has(const RecordingNotifier& n, const std::string& what) {
+  for (const auto& m : n.messages())
+    if (m.find(what) != std::string::npos) return true;
+  return false;
+}
+}  // namespace
+
+// A daemon on a mock camera that plays each frame once, fed one frame at a time so none is
+// dropped; its log kept.
+struct SetupRig {
+  explicit SetupRig(const Graph& g) : cfg(config()), d(cfg, DaemonParts{g, cam, nullptr, clock, notes}) {
+    cam.set_loop(false);
+  }
+  static DaemonConfig config() {
+    DaemonConfig c = base_config(2);
+    c.timeout_ms = 10000;  // the STATUS note (5 s of mock time) is not a camera timeout
+    return c;
+  }
+  void play(const std::vector<const Image8*>& frames) {
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      cam.queue_frame(*frames[i]);
+      ASSERT_TRUE(eventually([&] { return d.frames_processed() == i + 1; })) << "frame " << i;
+    }
+    clock.advance(std::chrono::seconds(6));  // a STATUS note is due
+  }
+  LogFile logs;
+  hal::MockClock clock;
+  hal::MockCamera cam{clock};
+  RecordingNotifier notes;
+  DaemonConfig cfg;
+  Daemon d;
+};
+
+// check-setup's checks inside posegraphd: the empty scene, then the person holding the T-stance,
+// each once, in the log and in STATUS; a camera that sees no screen is called unusable.
+TEST(Daemon, SetupIsCheckedOnTheFirstFramesInLogAndStatus) {
+  const World& w = world();
+  {
+    SetupRig r(w.graph);
+    ASSERT_TRUE(r.d.start().ok());
+    const Image8 green = empty_green();
+    std::vector<const Image8*> frames(SetupMonitor::kSceneFrames + 2, &green);
+    // The person walks in and holds the T-stance (the demo's first frame) for a moment, as an
+    // integrator is asked to, then performs.
+    for (int i = 0; i < 4 + SetupMonitor::kPersonFrames; ++i) frames.push_back(&w.frames.front());
+    for (const Image8& f : w.frames) frames.push_back(&f);
+    r.play(frames);
+    ASSERT_TRUE(eventually([&] { return any_note_has(r.notes, ", setup "); }));
+    r.d.stop();
+    const std::string log = r.logs.text();
+    EXPECT_NE(log.find("[setup] info: empty scene: screen: Y"), std::string::npos) << log;
+    EXPECT_NE(log.find("[setup] info: person in the T-stance: apparent height"), std::string::npos) << log;
+    EXPECT_EQ(log.find("UNUSABLE"), std::string::npos) << log;
+    // The rendered body is the standard one, through the graph's own camera: its size agrees.
+    EXPECT_EQ(log.find("apparent size"), std::string::npos) << log;
+    EXPECT_TRUE(any_note_has(r.notes, ", setup ok") || any_note_has(r.notes, " warning")) << r.notes.messages().back();
+  }
+  {
+    SetupRig r(w.graph);
+    ASSERT_TRUE(r.d.start().ok());
+    const Image8 black(640, 480, 3, 0);
+    r.play(std::vector<const Image8*>(SetupMonitor::kSceneFrames, &black));
+    ASSERT_TRUE(eventually([&] { return any_note_has(r.notes, ", setup UNUSABLE"); }));
+    r.d.stop();
+    const std::string log = r.logs.text();
+    EXPECT_NE(log.find("[setup] error: UNUSABLE: empty scene: no keying screen found"), std::string::npos) << log;
+  }
 }

@@ -1,6 +1,9 @@
 #include "algo/offline/clip_renderer.h"
 
+#include "algo/core/units.h"
 #include "algo/mocap/joints.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/vision/segment.h"
 
 namespace posegraph {
 
@@ -10,6 +13,18 @@ void pose_points(const Skeleton& skel, std::span<const double> frame, double sca
   // Stand at the origin: remove the root's horizontal position (X and Z world axes).
   const Vec3 root = points[0];
   for (Vec3& p : points) p.x -= root.x, p.z -= root.z;
+}
+
+Rect standard_tstance_box(const CameraModel& cam) {
+  const Skeleton skel = make_cmu_like_skeleton();
+  const BodyModel model(skel);
+  const SilhouetteRenderer r(model, cam);
+  const Motion t = generate_motion(MotionKind::TPose);
+  std::vector<Vec3> pts(2 * skel.joints.size());
+  pose_points(skel, t.frame(0), kCmuMetresPerUnit, pts);
+  Image8 m;
+  r.render(pts, m, nullptr);
+  return mask_bounds(m);
 }
 
 Skeleton with_limb_scale(const Skeleton& skel, double limbs) {

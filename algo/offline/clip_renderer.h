@@ -16,6 +16,10 @@ namespace posegraph {
 // at the origin (the root's horizontal translation is removed; height and rotation are kept).
 void pose_points(const Skeleton& skel, std::span<const double> frame, double scale, std::span<Vec3> points);
 
+// The box a standard adult (the generated skeleton) standing in the T-stance at the origin
+// occupies in the camera's image: what `check-setup` and posegraphd compare the person with.
+Rect standard_tstance_box(const CameraModel& cam);
+
 // A body build other than the default adult: `girth` scales every capsule radius, `limbs`
 // the length of the upper arms, forearms, thighs and shins.
 struct BodyBuild {

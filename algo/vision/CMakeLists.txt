@@ -6,6 +6,7 @@ posegraph_add_library(posegraph_vision
   plate.cpp
   encode.cpp
   colour.cpp
+  setup_check.cpp
   DEPS posegraph_core
   PRIVATE_DEPS posegraph_toml)
 # The key's per-pixel loops are written plainly for the vectoriser (as the matcher's).
