@@ -14,6 +14,7 @@ if(POSEGRAPH_HAVE_OPENCV)  # OpenCV is the reference here; cross builds may lack
   posegraph_add_test(test_segment test_segment.cpp LIBS ${OpenCV_LIBS})
 endif()
 posegraph_add_test(test_scene_segment test_scene_segment.cpp)
+posegraph_add_test(test_setup_check test_setup_check.cpp)
 posegraph_add_test(test_encode test_encode.cpp)
 posegraph_add_test(test_posture test_posture.cpp)
 posegraph_add_test(test_graph_file test_graph_file.cpp)
