@@ -185,6 +185,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   sg.str("state_dir", c.state_dir);
   sg.boolean("learn_plate", c.learn_plate);
   sg.integer("plate_frames", c.plate_frames, 1, 10000);
+  sg.integer("absorb_still_s", c.absorb_still_s, 0, 86400);
   sg.str("ignore_mask", c.ignore_mask);
   if (const toml::node* n = sg.get("ignore")) {
     const toml::array* a = n->as_array();

@@ -69,6 +69,9 @@ struct DaemonConfig {
   std::string state_dir;
   bool learn_plate = true;     // learn one at start (and on request) when nobody is in view
   int plate_frames = 30;       // consecutive frames without a person to learn from
+  // A foreground that stands still this long while no posture matches it (furniture moved in
+  // after the plate was made) is learned into the plate; 0 = never.
+  int absorb_still_s = 30;
   struct Rect4 {
     int x = 0, y = 0, width = 0, height = 0;
   };

@@ -60,22 +60,54 @@ void PlateKeeper::start(Segmenter& seg) {
 
 void PlateKeeper::request() noexcept {
   wanted_ = true;
+  absorbing_ = false;
   finish_pending_ = false;
   builder_ = nullptr;  // restarted on the next frame (outside the noexcept frame path)
   log(LogLevel::Info, "segment", "learning a clean plate from %d frames without a person", cfg_.plate_frames);
 }
 
-void PlateKeeper::on_frame(const FrameView& frame, SegmentStatus status, Segmenter& seg) noexcept {
+// True while the kept foreground has stood still (box within 2 px, area within 2 %) and
+// unmatched for absorb_still_s; starts and ends the watch.
+bool PlateKeeper::watch_still(const Silhouette& sil, bool matched, std::uint64_t now_ns) noexcept {
+  if (cfg_.absorb_still_s <= 0 || matched || sil.status != SegmentStatus::Person) {
+    still_.active = false;
+    return false;
+  }
+  const Rect& a = sil.box;
+  const Rect& b = still_.box;
+  const bool same = still_.active && std::abs(a.x - b.x) <= 2 && std::abs(a.y - b.y) <= 2 &&
+                    std::abs(a.width - b.width) <= 2 && std::abs(a.height - b.height) <= 2 &&
+                    std::abs(sil.area - still_.area) * 50 <= still_.area;
+  if (!same) {
+    still_ = {true, sil.box, sil.area, now_ns};
+    return false;
+  }
+  return now_ns - still_.since_ns >= static_cast<std::uint64_t>(cfg_.absorb_still_s) * 1'000'000'000ull;
+}
+
+void PlateKeeper::on_frame(const FrameView& frame, const Silhouette& sil, bool matched, std::uint64_t now_ns,
+                           Segmenter& seg) noexcept {
   if (seg.plate_state() != last_state_) {
     last_state_ = seg.plate_state();
     if (last_state_ == PlateState::Stale)
       log(LogLevel::Warn, "segment", "clean plate %s is stale (lights or camera changed): keying without it; "
           "re-learn it (REACQUIRE held 2 s)", path_.c_str());
   }
+  const bool still = watch_still(sil, matched, now_ns);
+  if (still && !absorbing()) {
+    wanted_ = absorbing_ = true;
+    finish_pending_ = false;
+    builder_ = nullptr;
+    log(LogLevel::Info, "segment",
+        "something has stood still at %dx%d+%d+%d for %d s and matches no posture: learning it into the clean plate",
+        sil.box.width, sil.box.height, sil.box.x, sil.box.y, cfg_.absorb_still_s);
+  }
   if (!wanted_) return;
   try {
     if (!builder_) builder_ = std::make_unique<PlateBuilder>(w_, h_);
-    if (status != SegmentStatus::NoPerson) {  // somebody (or a bad frame): start again
+    // Frames without a person; while absorbing, also those in which the still object is all
+    // there is. Anything else (somebody, a bad frame) starts again.
+    if (sil.status != SegmentStatus::NoPerson && !(absorbing_ && still)) {
       if (builder_->frames() > 0) builder_ = std::make_unique<PlateBuilder>(w_, h_);
       return;
     }
@@ -88,6 +120,10 @@ void PlateKeeper::on_frame(const FrameView& frame, SegmentStatus status, Segment
       return;
     }
     wanted_ = false;
+    still_.active = false;  // what stood still is background now
+    if (absorbing_)
+      log(LogLevel::Info, "segment", "the still object is part of the clean plate now");
+    absorbing_ = false;
     seg.set_plate(nullptr);
     plate_ = std::move(p).value();
     seg.set_plate(&plate_);

@@ -115,7 +115,9 @@ void Daemon::poll_reacquire_input(Vision& v) {
 void Daemon::process_frame(Vision& v, QueuedFrame& f) {
   TrackOutput out;
   const bool got = v.pipeline.process(f.view, out);
-  v.plate.on_frame(f.view, v.pipeline.segment_status(), v.pipeline.segmenter());
+  if (got) v.last_status = out.status;
+  v.plate.on_frame(f.view, v.pipeline.silhouette(), v.last_status == TrackStatus::Tracking, parts_.clock.now_ns(),
+                   v.pipeline.segmenter());
   v.setup.on_frame(f.view, v.pipeline, got ? &out : nullptr);
   const std::uint64_t captured = f.timestamp_ns;
   queue_.done(&f);
@@ -125,7 +127,6 @@ void Daemon::process_frame(Vision& v, QueuedFrame& f) {
   PoseSnapshot& snap = v.snap;
   if (got) {
     v.have_pose = true;
-    v.last_status = out.status;
     snap.node = out.node;
     snap.confidence = static_cast<std::uint16_t>(
         std::clamp<std::int64_t>(static_cast<std::int64_t>(out.score) * 10000 / kScoreOne, 0, 10000));

@@ -317,7 +317,8 @@ bool any_note_has(const RecordingNotifier& n, const std::string& what) {
 // A daemon on a mock camera that plays each frame once, fed one frame at a time so none is
 // dropped; its log kept.
 struct SetupRig {
-  explicit SetupRig(const Graph& g) : cfg(config()), d(cfg, DaemonParts{g, cam, nullptr, clock, notes}) {
+  explicit SetupRig(const Graph& g, DaemonConfig c = config())
+      : cfg(std::move(c)), d(cfg, DaemonParts{g, cam, nullptr, clock, notes}) {
     cam.set_loop(false);
   }
   static DaemonConfig config() {
@@ -325,12 +326,14 @@ struct SetupRig {
     c.timeout_ms = 10000;  // the STATUS note (5 s of mock time) is not a camera timeout
     return c;
   }
-  void play(const std::vector<const Image8*>& frames) {
+  // `step` of mock time passes after each frame.
+  void play(const std::vector<const Image8*>& frames, std::chrono::milliseconds step = {}) {
     for (std::size_t i = 0; i < frames.size(); ++i) {
+      const std::uint64_t before = d.frames_processed();
       cam.queue_frame(*frames[i]);
-      ASSERT_TRUE(eventually([&] { return d.frames_processed() == i + 1; })) << "frame " << i;
+      ASSERT_TRUE(eventually([&] { return d.frames_processed() == before + 1; })) << "frame " << i;
+      clock.advance(step);
     }
-    clock.advance(std::chrono::seconds(6));  // a STATUS note is due
   }
   LogFile logs;
   hal::MockClock clock;
@@ -354,6 +357,7 @@ TEST(Daemon, SetupIsCheckedOnTheFirstFramesInLogAndStatus) {
     for (int i = 0; i < 4 + SetupMonitor::kPersonFrames; ++i) frames.push_back(&w.frames.front());
     for (const Image8& f : w.frames) frames.push_back(&f);
     r.play(frames);
+    r.clock.advance(std::chrono::seconds(6));  // a STATUS note is due
     ASSERT_TRUE(eventually([&] { return any_note_has(r.notes, ", setup "); }));
     r.d.stop();
     const std::string log = r.logs.text();
@@ -369,9 +373,54 @@ TEST(Daemon, SetupIsCheckedOnTheFirstFramesInLogAndStatus) {
     ASSERT_TRUE(r.d.start().ok());
     const Image8 black(640, 480, 3, 0);
     r.play(std::vector<const Image8*>(SetupMonitor::kSceneFrames, &black));
+    r.clock.advance(std::chrono::seconds(6));
     ASSERT_TRUE(eventually([&] { return any_note_has(r.notes, ", setup UNUSABLE"); }));
     r.d.stop();
     const std::string log = r.logs.text();
     EXPECT_NE(log.find("[setup] error: UNUSABLE: empty scene: no keying screen found"), std::string::npos) << log;
   }
+}
+
+// Furniture moved in after the plate was made: the segmenter keeps it (a person-sized red
+// box), no posture matches it; after absorb_still_s of standing still it is learned into the
+// plate, and a person who then comes in beside it is tracked.
+TEST(Daemon, AStillObjectNoPostureMatchesIsLearnedIntoThePlate) {
+  const World& w = world();
+  DaemonConfig cfg = SetupRig::config();
+  cfg.plate_frames = 5;
+  cfg.absorb_still_s = 3;
+  SetupRig r(w.graph, cfg);
+  ASSERT_TRUE(r.d.start().ok());
+  auto status = [&] { return r.d.snapshots().read().status; };
+  const Image8 green = empty_green();
+  r.play(std::vector<const Image8*>(5, &green), std::chrono::milliseconds(100));
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusPlate) != 0; }));
+  auto with_prop = [](Image8 f) {
+    for (int y = 150; y < 460; ++y)
+      for (int x = 10; x < 70; ++x) {
+        std::uint8_t* p = f.row(y) + 3 * x;
+        p[0] = 40, p[1] = 40, p[2] = 170;
+      }
+    return f;
+  };
+  const Image8 prop = with_prop(green);
+  // Still for 2 s: nothing yet; it is offered as the person and matches nothing.
+  r.play(std::vector<const Image8*>(3, &prop), std::chrono::seconds(1));
+  EXPECT_EQ(r.logs.text().find("stood still"), std::string::npos);
+  EXPECT_FALSE(status() & kStatusNoPerson);
+  EXPECT_FALSE(status() & kStatusTracking);
+  // Past 3 s: learned into a new plate from the next 5 frames.
+  r.play(std::vector<const Image8*>(8, &prop), std::chrono::milliseconds(500));
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusNoPerson) != 0; })) << r.logs.text();
+  const std::string log = r.logs.text();
+  EXPECT_NE(log.find("something has stood still at 60x310+10+150 for 3 s"), std::string::npos) << log;
+  EXPECT_NE(log.find("the still object is part of the clean plate now"), std::string::npos) << log;
+  // A person comes in beside it: tracked, the object is background.
+  std::vector<Image8> person;
+  for (const Image8& f : w.frames) person.push_back(with_prop(f));
+  std::vector<const Image8*> frames;
+  for (const Image8& f : person) frames.push_back(&f);
+  r.play(frames, std::chrono::milliseconds(33));
+  EXPECT_TRUE(status() & kStatusTracking) << status();
+  r.d.stop();
 }

@@ -164,4 +164,11 @@ TEST(DaemonConfig, SegmentSection) {
   auto mask = parse_config(std::string(kMin) + "[segment]\nignore_mask = \"ignore.pgm\"\n", "/etc/box.toml");
   ASSERT_TRUE(mask.ok()) << mask.error();
   EXPECT_EQ(mask->ignore_mask, "/etc/ignore.pgm");  // relative to the config file
+  EXPECT_EQ(mask->absorb_still_s, 30);  // the default
+  auto absorb = parse_config(std::string(kMin) + "[segment]\nabsorb_still_s = 0\n", "box.toml");
+  ASSERT_TRUE(absorb.ok()) << absorb.error();
+  EXPECT_EQ(absorb->absorb_still_s, 0);
+  auto negative = parse_config(std::string(kMin) + "[segment]\nabsorb_still_s = -1\n", "box.toml");
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.error().find("box.toml:4: segment.absorb_still_s"), std::string::npos) << negative.error();
 }
