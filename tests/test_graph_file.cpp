@@ -78,9 +78,9 @@ TEST(GraphFile, RoundTripsStoredFieldsAndDerivesTheRest) {
   int inexact = 0;
   for (int i = 0; i < 7; ++i) {
     for (int k = 0; k < 9; ++k) {
-      // Channel k spans [k, 60 + k] over the 7 nodes: a step of 60 / 65534.
+      // Channel k spans [k, 60 + k] over the 7 nodes: a step of 60 / 65533.
       const float want = c.channels[i * 9 + k];
-      EXPECT_NEAR(g->channels(i)[k], want, 0.5 * 60.0 / 65534 * (1 + 1e-5) + 1e-6 * std::fabs(want)) << i << " " << k;
+      EXPECT_NEAR(g->channels(i)[k], want, 0.5 * 60.0 / 65533 * (1 + 1e-5) + 1e-6 * std::fabs(want)) << i << " " << k;
       inexact += g->channels(i)[k] != want;
     }
     const std::vector<float> fk = fk_positions(*g, i);
@@ -88,6 +88,8 @@ TEST(GraphFile, RoundTripsStoredFieldsAndDerivesTheRest) {
     for (std::size_t k = 0; k < fk.size(); ++k) EXPECT_EQ(g->positions(i)[k], fk[k]);
   }
   EXPECT_GT(inexact, 0);  // they are quantised, not stored as they were
+  EXPECT_EQ(c.channels[0], 0.0f);
+  EXPECT_EQ(g->channels(0)[0], 0.0f);  // but zero (a T-pose's rotation) is kept exactly
   expect_images_stats_and_ring(*g, c);
   EXPECT_GT(g->bytes_per_node(), 96u);
   std::filesystem::remove(p);

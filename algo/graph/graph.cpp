@@ -195,16 +195,18 @@ Result<Graph> make_graph(const GraphContents& c, std::uint32_t version) {
   }
   if (version == 3) {
     // Each channel over its own range: value = offset + step * q, |q| <= 32767, so a value is
-    // kept to within half a step (rotations in degrees: about 0.003 degrees).
+    // kept to within half a step (rotations in degrees: about 0.003 degrees). The step is a
+    // float and the offset a whole number of steps, so zero (a T-pose's rotations) stays exact.
     std::vector<std::int16_t> q(n * ch);
     for (std::size_t k = 0; k < ch; ++k) {
       float lo = c.channels[k], hi = lo;
       for (std::size_t i = 0; i < n; ++i) lo = std::min(lo, c.channels[i * ch + k]), hi = std::max(hi, c.channels[i * ch + k]);
-      const float offset = static_cast<float>((static_cast<double>(lo) + hi) / 2);
-      // A hair over the exact step, so that rounding the step to float never pushes q past the limit.
-      float step = static_cast<float>((static_cast<double>(hi) - lo) / (2 * kChannelLevels) * (1 + 1e-6));
+      const double mid = (static_cast<double>(lo) + hi) / 2;
+      // A hair over the range / 65533, so that rounding the step and the offset keeps |q| <= 32767.
+      double step = static_cast<float>((static_cast<double>(hi) - lo) / (2 * kChannelLevels - 1) * (1 + 1e-6));
       if (!std::isfinite(step)) return Error{"channel " + std::to_string(k) + " has too wide a range"};
       if (hi > lo && step == 0) step = std::numeric_limits<float>::min();
+      const double offset = step > 0 ? step * std::nearbyint(mid / step) : mid;
       sec[kChannelRange].put(offset), sec[kChannelRange].put(step);
       for (std::size_t i = 0; i < n; ++i) {
         const double v = step > 0 ? (static_cast<double>(c.channels[i * ch + k]) - offset) / step : 0;
@@ -440,7 +442,7 @@ Status Graph::parse(const std::string& name) {
   derived_ = Derived{};
   if (Status s = need(kChannels, N * ch * (v3 ? 2 : 4)); !s) return s;
   if (v3) {
-    if (Status s = need(kChannelRange, std::uint64_t{ch} * 8); !s) return s;
+    if (Status s = need(kChannelRange, std::uint64_t{ch} * 16); !s) return s;
   } else {
     if (Status s = need(kPositions, N * nj * 12); !s) return s;
   }
@@ -504,11 +506,11 @@ Status Graph::derive(const std::string& name, const std::uint8_t* channels, cons
   const std::size_t nj = skel_.joints.size();
   if (!(std::isfinite(meta_.scale) && meta_.scale > 0)) return fail(name, "META scale is not a positive number");
   if (half_off[n] > (1u << 31) - 1) return fail(name, "ADJ: too many edges");
-  std::vector<float> offset(ch), step(ch);
+  std::vector<double> offset(ch), step(ch);
   for (std::size_t k = 0; k < ch; ++k) {
-    std::memcpy(&offset[k], ranges + 8 * k, 4), std::memcpy(&step[k], ranges + 8 * k + 4, 4);
+    std::memcpy(&offset[k], ranges + 16 * k, 8), std::memcpy(&step[k], ranges + 16 * k + 8, 8);
     if (!std::isfinite(offset[k]) || !std::isfinite(step[k]) || step[k] < 0 ||
-        !std::isfinite(std::fabs(offset[k]) + static_cast<double>(step[k]) * kChannelLevels))
+        !(std::fabs(offset[k]) + step[k] * kChannelLevels < 1e30))
       return fail(name, "CHANNEL_RANGE of channel " + std::to_string(k) + " is invalid");
   }
   Derived& d = derived_;
@@ -518,7 +520,7 @@ Status Graph::derive(const std::string& name, const std::uint8_t* channels, cons
       std::int16_t q = 0;
       std::memcpy(&q, channels + 2 * (i * ch + k), 2);
       if (q < -kChannelLevels) return fail(name, "CHANNELS: node " + std::to_string(i) + " has an invalid value");
-      d.channels[i * ch + k] = static_cast<float>(static_cast<double>(offset[k]) + static_cast<double>(step[k]) * q);
+      d.channels[i * ch + k] = static_cast<float>(offset[k] + step[k] * q);
     }
   d.positions.resize(n * nj * 3);
   std::vector<Vec3> scratch(nj);

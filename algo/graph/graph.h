@@ -9,7 +9,7 @@
 //     then 24 reserved bytes
 //   section table: per section {u32 id, u32 reserved, u64 offset, u64 size}
 //   sections: META, SKELETON, CAMERA, CHANNELS (N x C int16, each channel quantised over its
-//     range), CHANNEL_RANGE (C x {f32 offset, f32 step}), IMAGES (N x stride uint8),
+//     range), CHANNEL_RANGE (C x {f64 offset, f64 step}), IMAGES (N x stride uint8),
 //     ADJ_OFFSETS ((N + 1) x uint32), ADJ (E x uint32: each edge once, at its lower end), PARTS
 //     (N x parts stride bytes, 4-bit part labels on the colour-sample grid), TWINS (N x 2
 //     uint32: heading twin, mirror twin).
@@ -155,7 +155,7 @@ struct GraphContents {
   CameraModel camera;
   GraphMeta meta;
   CanonicalSize canonical;
-  std::vector<float> channels;               // N x C (stored to within half a step of its range / 65534)
+  std::vector<float> channels;               // N x C (stored to within half a step of its range / 65533)
   std::vector<std::uint8_t> images;          // N x pixels (quantised distance images)
   std::vector<std::uint8_t> parts;           // N x colour samples PartLabel values, or empty
   std::vector<std::uint32_t> twins;          // N x 2 (heading, mirror), or empty (themselves)
