@@ -35,6 +35,31 @@ endif()
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "systemd")
 
+# The Raspberry Pi OS flavour (scripts/package.sh arm64-rpi): built against the Raspberry Pi fork
+# of libcamera (0.7.x), which is no Debian package on the build machine, so dpkg-shlibdeps finds
+# the library (in the link prefix) but no package for it: the Depends on Raspberry Pi OS's package
+# is written here (Debian's naming, libcamera0.MINOR for soname libcamera.so.0.MINOR). A package
+# of its own, posegraph-rpi, that replaces posegraph: apt never moves a box between the flavours.
+set(POSEGRAPH_DEB_FLAVOUR "" CACHE STRING "Package flavour: empty (Debian 12) or rpi (Raspberry Pi OS's libcamera)")
+if(POSEGRAPH_DEB_FLAVOUR STREQUAL "rpi")
+  if(NOT LIBCAMERA_VERSION MATCHES "^0\\.([1-9][0-9]*)\\.([0-9]+)")
+    message(FATAL_ERROR "POSEGRAPH_DEB_FLAVOUR=rpi needs libcamera 0.1 or later from pkg-config, found '${LIBCAMERA_VERSION}'")
+  endif()
+  set(CPACK_PACKAGE_NAME posegraph-rpi)
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", libcamera0.${CMAKE_MATCH_1} (>= 0.${CMAKE_MATCH_1}.${CMAKE_MATCH_2})")
+  # The Raspberry Pi cameras need the IPA modules (ipa_rpi_pisp.so, ipa_rpi_vc4.so).
+  string(APPEND CPACK_DEBIAN_PACKAGE_RECOMMENDS ", libcamera-ipa")
+  set(CPACK_DEBIAN_PACKAGE_CONFLICTS posegraph)
+  set(CPACK_DEBIAN_PACKAGE_REPLACES posegraph)
+  set(CPACK_DEBIAN_PACKAGE_PROVIDES "posegraph (= ${PROJECT_VERSION})")
+  string(APPEND CPACK_PACKAGE_DESCRIPTION "\n\
+This is the Raspberry Pi OS flavour, built against the Raspberry Pi fork of libcamera\n\
+${LIBCAMERA_VERSION}; on Debian 12 install posegraph instead.")
+  list(APPEND CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ${LIBCAMERA_LIBRARY_DIRS})
+elseif(POSEGRAPH_DEB_FLAVOUR)
+  message(FATAL_ERROR "POSEGRAPH_DEB_FLAVOUR: unknown flavour '${POSEGRAPH_DEB_FLAVOUR}' (empty or rpi)")
+endif()
+
 set(_deb_dir ${CMAKE_BINARY_DIR}/deb-control)
 file(MAKE_DIRECTORY ${_deb_dir})
 file(WRITE ${_deb_dir}/conffiles
