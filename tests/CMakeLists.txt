@@ -65,6 +65,14 @@ add_test(NAME systemd_unit COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-unit.sh $
 if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME deb_install COMMAND ${PROJECT_SOURCE_DIR}/scripts/test-deb-install.sh)
   set_tests_properties(deb_install PROPERTIES SKIP_RETURN_CODE 77 LABELS package TIMEOUT 1800)
+  # The Raspberry Pi OS flavour of the arm64 .deb, built and checked under qemu-user: off by
+  # default (a cold run cross-builds libcamera 0.7.1 and posegraph; docs/daemon.md has the times).
+  option(POSEGRAPH_TEST_DEB_RPI "Add the deb_rpi test (needs the arm64 cross toolchain)" OFF)
+  if(POSEGRAPH_TEST_DEB_RPI)
+    add_test(NAME deb_rpi COMMAND ${CMAKE_COMMAND} -E env POSEGRAPH_HOST_CLI=$<TARGET_FILE:posegraph>
+                                  ${PROJECT_SOURCE_DIR}/scripts/test-deb-rpi.sh)
+    set_tests_properties(deb_rpi PROPERTIES SKIP_RETURN_CODE 77 LABELS package TIMEOUT 3600)
+  endif()
 endif()
 # The posegraph CLI as a program (under the emulator in a cross build).
 posegraph_add_test(test_cli test_cli.cpp LABELS integration)
