@@ -2,12 +2,15 @@
 // (legacy) against the new one, BGR and NV12, without and with a clean plate, in one table.
 //
 //   ./build/bench/segment_iou [--frames DIR CONDITION]   (writes that condition's frames as PNG)
+//   ./build/bench/segment_iou --digest   (also prints an FNV-1a digest of every mask of every
+//                                         column: a speed change must leave it unchanged)
 //
 // Threshold choices were made on the "tune" rows only (seed 1; T-pose, walk, arm raise; the
 // standard build). The "held" rows were never looked at while choosing: other conditions (a
 // blue screen, everything at once), other motions (reach, squat, wave, turn), another seed and
 // two other body builds (10% taller, 10% shorter).
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -104,11 +107,14 @@ const char* kColumnNames[kColumns] = {"old BGR", "new BGR", "new NV12", "new+pla
 
 int main(int argc, char** argv) {
   std::string dump_dir, dump_cond;
+  bool digest = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--frames") == 0 && i + 2 < argc) {
       dump_dir = argv[++i], dump_cond = argv[++i];
+    } else if (std::strcmp(argv[i], "--digest") == 0) {
+      digest = true;
     } else {
-      std::fprintf(stderr, "usage: segment_iou [--frames DIR CONDITION]\n");
+      std::fprintf(stderr, "usage: segment_iou [--frames DIR CONDITION] [--digest]\n");
       return 2;
     }
   }
@@ -134,6 +140,13 @@ int main(int argc, char** argv) {
   SegmentOptions legacy;
   legacy.legacy = true;
   Nv12Image nv;
+  std::uint64_t hash[kColumns];
+  std::fill(hash, hash + kColumns, 14695981039346656037ULL);
+  auto fold = [](std::uint64_t& hv, const Silhouette& sil) {
+    for (std::uint8_t b : sil.mask.data) hv = (hv ^ b) * 1099511628211ULL;
+    for (int b : {sil.box.x, sil.box.y, sil.box.width, sil.box.height, sil.area, static_cast<int>(sil.status)})
+      hv = (hv ^ static_cast<std::uint32_t>(b)) * 1099511628211ULL;
+  };
   for (const Condition& cond : conds) {
     if (!dump_dir.empty() && dump_cond != cond.name) continue;
     SceneOptions so = cond.scene;
@@ -177,11 +190,11 @@ int main(int argc, char** argv) {
       double r[kColumns];
       Segmenter old_seg(cam.width, cam.height, legacy), seg(cam.width, cam.height), pseg(cam.width, cam.height);
       pseg.set_plate(&plate);
-      old_seg.segment(bgr.view_bgr(), sil), r[0] = mask_iou(sil.mask, truth);
-      seg.segment(bgr.view_bgr(), sil), r[1] = mask_iou(sil.mask, truth);
-      seg.segment(nv.view(), sil), r[2] = mask_iou(sil.mask, truth);
-      pseg.segment(bgr.view_bgr(), sil), r[3] = mask_iou(sil.mask, truth);
-      pseg.segment(nv.view(), sil), r[4] = mask_iou(sil.mask, truth);
+      old_seg.segment(bgr.view_bgr(), sil), r[0] = mask_iou(sil.mask, truth), fold(hash[0], sil);
+      seg.segment(bgr.view_bgr(), sil), r[1] = mask_iou(sil.mask, truth), fold(hash[1], sil);
+      seg.segment(nv.view(), sil), r[2] = mask_iou(sil.mask, truth), fold(hash[2], sil);
+      pseg.segment(bgr.view_bgr(), sil), r[3] = mask_iou(sil.mask, truth), fold(hash[3], sil);
+      pseg.segment(nv.view(), sil), r[4] = mask_iou(sil.mask, truth), fold(hash[4], sil);
 #if POSEGRAPH_HAVE_OPENCV
       if (!dump_dir.empty() && dump_cond == cond.name) {
         // Errors of the new key without a plate (BGR): magenta = extra, green = missed.
@@ -222,5 +235,10 @@ int main(int argc, char** argv) {
   summary("hard, tuning frames", hard_tune);
   summary("hard, held-out frames", hard_held);
   summary("clean scenes", clean_all);
+  if (digest) {
+    std::printf("\nmask digest");
+    for (int c = 0; c < kColumns; ++c) std::printf(" | %s %016llx", kColumnNames[c], static_cast<unsigned long long>(hash[c]));
+    std::printf("\n");
+  }
   return 0;
 }

@@ -46,6 +46,10 @@ inline std::uint64_t load8(const std::uint8_t* p) {
 inline void store8(std::uint8_t* p, std::uint64_t v) {
   std::memcpy(p, &v, sizeof v);
 }
+// No byte of v is zero.
+inline bool has_no_zero(std::uint64_t v) {
+  return ((v - kOnes) & ~v & (kOnes << 7)) == 0;
+}
 
 // BT.601 limited range: R = 1.164 (Y - 16) + 1.596 v, G = 1.164 (Y - 16) - 0.391 u - 0.813 v,
 // B = 1.164 (Y - 16) + 2.018 u, with u = U - 128, v = V - 128.
@@ -83,6 +87,54 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
 }
 
 constexpr int kHistBins = 32;
+
+// Mean luma and chroma (BT.601 limited range) of n BGR (IB = 0) or RGB (IB = 2) 2x2 blocks
+// whose left pixels are K blocks apart in rows p0 and p1: the four pixels added (4x the mean;
+// the coefficients absorb it). Plain loops over contiguous output: they vectorise.
+template <int IB, int K>
+void bgr_blocks(const std::uint8_t* p0, const std::uint8_t* p1, int n, std::uint8_t* oy, std::uint8_t* ou,
+                std::uint8_t* ov) noexcept {
+  for (int i = 0; i < n; ++i) {
+    const std::uint8_t* a = p0 + 6 * K * i;
+    const std::uint8_t* c = p1 + 6 * K * i;
+    const std::int32_t b = a[IB] + a[IB + 3] + c[IB] + c[IB + 3];
+    const std::int32_t g = a[1] + a[4] + c[1] + c[4];
+    const std::int32_t r = a[2 - IB] + a[5 - IB] + c[2 - IB] + c[5 - IB];
+    oy[i] = static_cast<std::uint8_t>(16 + ((66 * r + 129 * g + 25 * b + 512) >> 10));
+    ou[i] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 512) >> 10));
+    ov[i] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 512) >> 10));
+  }
+}
+
+// The same for YUV420 (CS = 1) or NV12 (CS = 2, v = u + 1): mean luma, chroma as it comes.
+template <int CS, int K>
+void yuv_blocks(const std::uint8_t* l0, const std::uint8_t* l1, const std::uint8_t* u, const std::uint8_t* v, int n,
+                std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  for (int i = 0; i < n; ++i) {
+    const int x = 2 * K * i;
+    oy[i] = static_cast<std::uint8_t>((l0[x] + l0[x + 1] + l1[x] + l1[x + 1] + 2) >> 2);
+    ou[i] = u[CS * K * i], ov[i] = v[CS * K * i];
+  }
+}
+
+// Segmenter::key_class() of n samples, branch-free (vectorises).
+struct KeyConsts {
+  std::int32_t ku, kv, tb, tf, t1, t2, ma, yu, yp;
+};
+void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t* ru, const std::uint8_t* rv, int n,
+                 std::uint8_t* o) noexcept {
+  const std::int32_t ku = k.ku, kv = k.kv, tb = k.tb, tf = k.tf, t1 = k.t1, t2 = k.t2, ma = k.ma, yu = k.yu, yp = k.yp;
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t y = ry[i], cu = ru[i] - 128, cv = rv[i] - 128;
+    const std::int32_t along = ku * cu + kv * cv;
+    const std::int32_t pr = kv * cu - ku * cv;
+    const std::int32_t perp = pr < 0 ? -pr : pr;
+    const std::int32_t yb = y - 16 > 12 ? y - 16 : 12;
+    const std::int32_t person = (along < tf * yb) | (perp * 256 > t2 * along + (6 << 16)) | (y > yp);
+    const std::int32_t screen = (along >= tb * yb) & (along >= ma) & (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
+    o[i] = static_cast<std::uint8_t>(1 + person - (screen & (person ^ 1)));
+  }
+}
 
 }  // namespace
 
@@ -131,6 +183,8 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   const std::size_t ncx = static_cast<std::size_t>((cw_ + 1) / 2), ncy = static_cast<std::size_t>((ch_ + 1) / 2);
   cell_.resize(ncx * ncy + 1);
   coarse_.resize((ncy + 2) * (ncx + 2) + 2 * (ncy + 2) * ncx + 1);
+  sy_.resize(ncx * ncy + 1), su_.resize(ncx * ncy + 1), sv_.resize(ncx * ncy + 1), sc_.resize(ncx * ncy + 1);
+  for (int py = 0; py < 256; ++py) recip_[py] = (std::uint64_t{1} << 32) / static_cast<std::uint64_t>(std::max(py - 16, 4)) + 1;
   hist_.resize(kHistBins * kHistBins);
   samples_.resize(3 * blocks);
   y_max_.resize(blocks);
@@ -269,7 +323,29 @@ void Segmenter::block_span(const FrameView& f, int by, int bx0, int bx1, int ste
   std::uint8_t* oy = by_.data() + static_cast<std::size_t>(by) * cw;
   std::uint8_t* ou = bu_.data() + static_cast<std::size_t>(by) * cw;
   std::uint8_t* ov = bv_.data() + static_cast<std::size_t>(by) * cw;
-  if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
+  const bool rgb = f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24;
+  if (step == 1 && bx0 < w / 2) {  // the blocks with two pixel columns: a loop that vectorises
+    const int n = std::min(bx1 + 1, w / 2) - bx0;
+    const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+    const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+    if (rgb) {
+      if (f.format == PixelFormat::BGR24)
+        bgr_blocks<0, 1>(p0 + 6 * bx0, p1 + 6 * bx0, n, oy + bx0, ou + bx0, ov + bx0);
+      else
+        bgr_blocks<2, 1>(p0 + 6 * bx0, p1 + 6 * bx0, n, oy + bx0, ou + bx0, ov + bx0);
+    } else {
+      const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
+      if (f.format == PixelFormat::NV12)
+        yuv_blocks<2, 1>(p0 + 2 * bx0, p1 + 2 * bx0, u + 2 * bx0, u + 2 * bx0 + 1, n, oy + bx0, ou + bx0, ov + bx0);
+      else
+        yuv_blocks<1, 1>(p0 + 2 * bx0, p1 + 2 * bx0, u + bx0,
+                         f.planes[2] + static_cast<std::size_t>(by) * f.strides[2] + bx0, n, oy + bx0, ou + bx0,
+                         ov + bx0);
+    }
+    bx0 += n;
+    if (bx0 > bx1) return;
+  }
+  if (rgb) {
     const int ib = f.format == PixelFormat::BGR24 ? 0 : 2, ir = 2 - ib;
     const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
     const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
@@ -301,6 +377,43 @@ void Segmenter::block_span(const FrameView& f, int by, int bx0, int bx1, int ste
       else
         oy[bx] = static_cast<std::uint8_t>((l0[2 * bx] + l1[2 * bx] + 1) >> 1);
       ou[bx] = u[cs * bx], ov[bx] = v[cs * bx];
+    }
+  }
+}
+
+// The coarse sample of every cell (block (2 cx, 2 cy)) into sy_, su_, sv_ (contiguous, so that
+// making and classifying them vectorises) and into the block planes.
+void Segmenter::coarse_samples(const FrameView& f) noexcept {
+  const int w = w_, h = h_, cw = cw_, ncx = (cw_ + 1) / 2, ncy = (ch_ + 1) / 2;
+  const int nfull = std::min(ncx, (w / 2 + 1) / 2);  // cells whose sample has two pixel columns
+  for (int cy = 0; cy < ncy; ++cy) {
+    const int by = 2 * cy, y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
+    const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(by) * cw;
+    std::uint8_t* sy = sy_.data() + c0;
+    std::uint8_t* su = su_.data() + c0;
+    std::uint8_t* sv = sv_.data() + c0;
+    const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+    const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+    switch (f.format) {
+      case PixelFormat::BGR24: bgr_blocks<0, 2>(p0, p1, nfull, sy, su, sv); break;
+      case PixelFormat::RGB24: bgr_blocks<2, 2>(p0, p1, nfull, sy, su, sv); break;
+      case PixelFormat::NV12: {
+        const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
+        yuv_blocks<2, 2>(p0, p1, u, u + 1, nfull, sy, su, sv);
+        break;
+      }
+      default:
+        yuv_blocks<1, 2>(p0, p1, f.planes[1] + static_cast<std::size_t>(by) * f.strides[1],
+                         f.planes[2] + static_cast<std::size_t>(by) * f.strides[2], nfull, sy, su, sv);
+        break;
+    }
+    std::uint8_t* oy = by_.data() + row;
+    std::uint8_t* ou = bu_.data() + row;
+    std::uint8_t* ov = bv_.data() + row;
+    for (int cx = 0; cx < nfull; ++cx) oy[2 * cx] = sy[cx], ou[2 * cx] = su[cx], ov[2 * cx] = sv[cx];
+    for (int cx = nfull; cx < ncx; ++cx) {  // odd width: the last column's single pixels
+      block_span(f, by, 2 * cx, 2 * cx, 1);
+      sy[cx] = oy[2 * cx], su[cx] = ou[2 * cx], sv[cx] = ov[2 * cx];
     }
   }
 }
@@ -447,8 +560,8 @@ inline bool Segmenter::key_leans_screen(int y, int u, int v) const noexcept {
 // chroma is what the plate has at this brightness (shadows: darker, chroma shrinks with luma).
 inline int Segmenter::plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept {
   const std::int32_t yl = ((y - 16) * plate_gain_) >> 8;  // live luma in plate exposure
-  const std::int32_t pl = std::max(py - 16, 4);
-  const std::int32_t r = (std::max(yl, 0) << 8) / pl;     // x 256
+  // x 256; (n * recip_[py]) >> 32 is n / pl exactly for n < 2^18 (here n < 2^17).
+  const std::int32_t r = static_cast<std::int32_t>((static_cast<std::uint64_t>(std::max(yl, 0) << 8) * recip_[py]) >> 32);
   const std::int32_t eu = ((pu - 128) * r) >> 8, ev = ((pv - 128) * r) >> 8;
   const std::int32_t du = u - plate_du_ - 128 - eu, dv = v - plate_dv_ - 128 - ev;
   const std::int32_t dc = std::abs(du) + std::abs(dv);
@@ -457,48 +570,68 @@ inline int Segmenter::plate_class(int y, int u, int v, int py, int pu, int pv, i
   return 1;
 }
 
+// The plate's verdict over the key's classes o[0..n) of samples y, u, v (blocks bx0, bx0 + step,
+// ... of block row `row`); counts for the stale check.
+void Segmenter::plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row,
+                           int bx0, int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept {
+  const std::uint8_t* py = plate_->block_y() + row + bx0;
+  const std::uint8_t* pu = plate_->u_mean() + row + bx0;
+  const std::uint8_t* pv = plate_->v_mean() + row + bx0;
+  const std::uint8_t* ps = plate_->c_spread() + row + bx0;
+  for (int i = 0; i < n; ++i) {
+    const int k = o[i], j = step * i;
+    const int p = plate_class(y[i], u[i], v[i], py[j], pu[j], pv[j], ps[j]);
+    key_bg += k == 0;
+    disagree += k == 0 && p == 2;
+    o[i] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 ? k : p));
+  }
+}
+
 // Classes (0 sure background, 1 uncertain, 2 sure person: key, then plate, then ignore) of the
-// blocks bx0, bx0 + step, ... <= bx1 of block row by into tmp_; counts for the stale check.
-void Segmenter::classify_span(int by, int bx0, int bx1, int step, bool plate, long& key_bg, long& disagree) noexcept {
+// blocks bx0..bx1 of block row by into tmp_.
+void Segmenter::classify_span(int by, int bx0, int bx1, bool plate) noexcept {
   const std::size_t row = static_cast<std::size_t>(by) * cw_;
-  const std::uint8_t* ry = by_.data() + row;
-  const std::uint8_t* ru = bu_.data() + row;
-  const std::uint8_t* rv = bv_.data() + row;
-  std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(by + 1) * stride_ + 1;
-  if (screen_.valid) {
-    // key_class(), branch-free.
-    const std::int32_t ku = ku_, kv = kv_, tb = thr_bg_, tf = thr_fg_, t1 = tan_, t2 = tan2_, ma = min_along_;
-    const std::int32_t yu = y_unsure_, yp = y_person_;
-    for (int bx = bx0; bx <= bx1; bx += step) {
-      const std::int32_t y = ry[bx], cu = ru[bx] - 128, cv = rv[bx] - 128;
-      const std::int32_t along = ku * cu + kv * cv;
-      const std::int32_t pr = kv * cu - ku * cv;
-      const std::int32_t perp = pr < 0 ? -pr : pr;
-      const std::int32_t yb = y - 16 > 12 ? y - 16 : 12;
-      const std::int32_t person = (along < tf * yb) | (perp * 256 > t2 * along + (6 << 16)) | (y > yp);
-      const std::int32_t screen = (along >= tb * yb) & (along >= ma) & (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
-      o[bx] = static_cast<std::uint8_t>(1 + person - (screen & (person ^ 1)));
-    }
-  } else {
-    for (int bx = bx0; bx <= bx1; bx += step) o[bx] = 1;  // no screen: only a plate can decide
-  }
-  if (plate) {
-    const std::uint8_t* py = plate_->block_y() + row;
-    const std::uint8_t* pu = plate_->u_mean() + row;
-    const std::uint8_t* pv = plate_->v_mean() + row;
-    const std::uint8_t* ps = plate_->c_spread() + row;
-    for (int bx = bx0; bx <= bx1; bx += step) {
-      const int k = o[bx];
-      const int p = plate_class(ry[bx], ru[bx], rv[bx], py[bx], pu[bx], pv[bx], ps[bx]);
-      key_bg += k == 0;
-      disagree += k == 0 && p == 2;
-      o[bx] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 ? k : p));
-    }
-  }
+  const int n = bx1 - bx0 + 1;
+  const std::uint8_t* ry = by_.data() + row + bx0;
+  const std::uint8_t* ru = bu_.data() + row + bx0;
+  const std::uint8_t* rv = bv_.data() + row + bx0;
+  std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(by + 1) * stride_ + 1 + bx0;
+  if (screen_.valid)
+    key_classes(KeyConsts{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_}, ry, ru, rv, n, o);
+  else
+    std::memset(o, 1, n);  // no screen: only a plate can decide
+  long unused = 0;
+  if (plate) plate_span(ry, ru, rv, row, bx0, 1, n, o, unused, unused);
   if (have_ignore_) {
-    const std::uint8_t* ig = ignore_.data() + row;
-    for (int bx = bx0; bx <= bx1; bx += step)
-      if (ig[bx]) o[bx] = 0;
+    const std::uint8_t* ig = ignore_.data() + row + bx0;
+    for (int i = 0; i < n; ++i)
+      if (ig[i]) o[i] = 0;
+  }
+}
+
+// The classes of the cells' samples into sc_ and tmp_ (block (2 cx, 2 cy)); counts for the
+// stale check.
+void Segmenter::classify_coarse(bool plate, long& key_bg, long& disagree) noexcept {
+  const int ncx = (cw_ + 1) / 2, ncy = (ch_ + 1) / 2;
+  const KeyConsts kc{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_};
+  for (int cy = 0; cy < ncy; ++cy) {
+    const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(2 * cy) * cw_;
+    const std::uint8_t* sy = sy_.data() + c0;
+    const std::uint8_t* su = su_.data() + c0;
+    const std::uint8_t* sv = sv_.data() + c0;
+    std::uint8_t* c = sc_.data() + c0;
+    if (screen_.valid)
+      key_classes(kc, sy, su, sv, ncx, c);
+    else
+      std::memset(c, 1, ncx);
+    if (plate) plate_span(sy, su, sv, row, 0, 2, ncx, c, key_bg, disagree);
+    if (have_ignore_) {
+      const std::uint8_t* ig = ignore_.data() + row;
+      for (int cx = 0; cx < ncx; ++cx)
+        if (ig[2 * cx]) c[cx] = 0;
+    }
+    std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(2 * cy + 1) * stride_ + 1;
+    for (int cx = 0; cx < ncx; ++cx) o[2 * cx] = c[cx];
   }
 }
 
@@ -513,13 +646,13 @@ void Segmenter::classify_blocks(const FrameView& f) noexcept {
   const int ncx = (cw + 1) / 2, ncy = (ch + 1) / 2;
   bool plate = plate_ && plate_state_ == PlateState::InUse;
   long key_bg = 0, disagree = 0, unused = 0;
-  for (int by = 0; by < ch; by += 2) classify_span(by, 0, cw - 1, 2, plate, key_bg, disagree);
+  classify_coarse(plate, key_bg, disagree);
   // Stale plate: much of what the key sees as screen, the plate says is not (the camera
   // moved, the lights changed). Reported; this frame is classified again without it.
   if (plate && key_bg > 16 && disagree * 5 > key_bg) {
     plate_state_ = PlateState::Stale;
     plate = false;
-    for (int by = 0; by < ch; by += 2) classify_span(by, 0, cw - 1, 2, false, unused, unused);
+    classify_coarse(false, unused, unused);
   }
   // Uniform cells: the 3x3 minimum and maximum of the coarse classes agree (and are not 1),
   // on a copy of the coarse grid with a replicated border ring, rows then columns.
@@ -559,30 +692,35 @@ void Segmenter::classify_blocks(const FrameView& f) noexcept {
   for (int cy = 0; cy < ncy; ++cy) {
     const std::uint8_t* ur = uni + static_cast<std::size_t>(cy) * ncx;
     const int by0 = 2 * cy, by1 = std::min(by0 + 1, ch - 1);
+    // Every cell's class into both of its block rows (the uniform ones keep it; pixel_class()
+    // reads the sample's planes), then the others made and classified in full. With an odd
+    // width the last cell writes one block into the border ring, which is set again below.
+    std::uint8_t* o0 = g + static_cast<std::size_t>(by0 + 1) * s + 1;
+    std::uint8_t* o1 = g + static_cast<std::size_t>(by1 + 1) * s + 1;
+    for (int cx = 0; cx < ncx; ++cx) {
+      const std::uint8_t c = static_cast<std::uint8_t>(ur[cx] ? ur[cx] - 1 : 0);
+      o0[2 * cx] = o0[2 * cx + 1] = c;
+    }
+    if (by1 != by0) std::memcpy(o1, o0, static_cast<std::size_t>(2 * ncx));
     for (int cx = 0; cx < ncx;) {
-      if (ur[cx]) {  // uniform: the cell's class (pixel_class() reads the sample's planes)
-        const std::uint8_t c = static_cast<std::uint8_t>(ur[cx] - 1);
-        const int bx0 = 2 * cx, bx1 = std::min(bx0 + 1, cw - 1);
-        for (int by = by0; by <= by1; ++by) {
-          std::uint8_t* o = g + static_cast<std::size_t>(by + 1) * s + 1;
-          o[bx0] = o[bx1] = c;
-          if (have_ignore_) {
-            const std::uint8_t* ig = ignore_.data() + static_cast<std::size_t>(by) * cw;
-            if (ig[bx0]) o[bx0] = 0;
-            if (ig[bx1]) o[bx1] = 0;
-          }
-        }
-        ++cx;
-        continue;
-      }
+      while (cx + 8 <= ncx && has_no_zero(load8(ur + cx))) cx += 8;
+      while (cx < ncx && ur[cx]) ++cx;
+      if (cx >= ncx) break;
       int cx1 = cx;
       while (cx1 + 1 < ncx && !ur[cx1 + 1]) ++cx1;
       const int bx0 = 2 * cx, bx1 = std::min(2 * cx1 + 1, cw - 1);
       for (int by = by0; by <= by1; ++by) {
         block_span(f, by, bx0, bx1, 1);
-        classify_span(by, bx0, bx1, 1, plate, unused, unused);
+        classify_span(by, bx0, bx1, plate);
       }
       cx = cx1 + 1;
+    }
+    if (have_ignore_) {  // idempotent on the blocks classify_span() made
+      for (int by = by0; by <= by1; ++by) {
+        std::uint8_t* o = g + static_cast<std::size_t>(by + 1) * s + 1;
+        const std::uint8_t* ig = ignore_.data() + static_cast<std::size_t>(by) * cw;
+        for (int bx = 0; bx < cw; ++bx) o[bx] = ig[bx] ? 0 : o[bx];
+      }
     }
   }
   for (int y = 1; y <= ch; ++y) {
@@ -815,7 +953,14 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
 void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int max_hole, Silhouette& out) noexcept {
   const int s = stride_;
   std::uint8_t* km = fg_.data();
-  std::memset(km, 0, fg_.size());
+  int bx0 = cw_, bx1 = -1, by0 = ch_, by1 = -1;
+  for (std::int32_t k = 0; k < nk; ++k)
+    bx0 = std::min(bx0, runs_[k].x0), bx1 = std::max(bx1, runs_[k].x1), by0 = std::min(by0, runs_[k].y),
+    by1 = std::max(by1, runs_[k].y);
+  bx0 = std::max(bx0 - 1, 0), by0 = std::max(by0 - 1, 0);
+  bx1 = std::min(bx1 + 1, cw_ - 1), by1 = std::min(by1 + 1, ch_ - 1);
+  // Only the rows read below (by0 - 1 .. by1 + 1, padded) are cleared.
+  std::memset(km + static_cast<std::size_t>(by0) * s, 0, static_cast<std::size_t>(by1 - by0 + 3) * s);
   for (std::int32_t k = 0; k < nk; ++k)
     std::memset(km + static_cast<std::size_t>(runs_[k].y + 1) * s + 1 + runs_[k].x0, 1, runs_[k].x1 - runs_[k].x0 + 1);
   for (std::int32_t g = 0; g < ng; ++g) {
@@ -823,12 +968,6 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     if (border_[root] || area_[root] > max_hole) continue;
     std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 1, gaps_[g].x1 - gaps_[g].x0 + 1);
   }
-  int bx0 = cw_, bx1 = -1, by0 = ch_, by1 = -1;
-  for (std::int32_t k = 0; k < nk; ++k)
-    bx0 = std::min(bx0, runs_[k].x0), bx1 = std::max(bx1, runs_[k].x1), by0 = std::min(by0, runs_[k].y),
-    by1 = std::max(by1, runs_[k].y);
-  bx0 = std::max(bx0 - 1, 0), by0 = std::max(by0 - 1, 0);
-  bx1 = std::min(bx1 + 1, cw_ - 1), by1 = std::min(by1 + 1, ch_ - 1);
   std::uint8_t* m = out.mask.data.data();
   const int w = w_, h = h_;
   int area = 0, px0 = w, px1 = -1, py0 = h, py1 = -1;
@@ -948,7 +1087,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     return true;
   }
 
-  for (int by = 0; by < ch_; by += 2) block_span(f, by, 0, cw_ - 1, 2);  // the coarse sample
+  coarse_samples(f);
   estimate_screen();
   if (plate_state_ == PlateState::Stale) plate_state_ = PlateState::InUse;  // re-checked per frame
   if (plate_ && plate_state_ == PlateState::InUse) {

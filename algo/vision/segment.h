@@ -95,8 +95,12 @@ class Segmenter {
   };
   void legacy_key(const FrameView& frame, std::uint8_t* key) noexcept;
   void block_span(const FrameView& frame, int by, int bx0, int bx1, int step) noexcept;
+  void coarse_samples(const FrameView& frame) noexcept;
+  void classify_coarse(bool plate, long& key_bg, long& disagree) noexcept;
+  void plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row, int bx0,
+                  int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept;
   void estimate_screen() noexcept;
-  void classify_span(int by, int bx0, int bx1, int step, bool plate, long& key_bg, long& disagree) noexcept;
+  void classify_span(int by, int bx0, int bx1, bool plate) noexcept;
   void classify_blocks(const FrameView& frame) noexcept;
   void majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept;
   std::int32_t label(const std::uint8_t* grid, int gw, int gh) noexcept;
@@ -121,6 +125,8 @@ class Segmenter {
   std::vector<std::uint8_t> ignore_;        // per block: 1 = ignore
   std::vector<std::uint8_t> cell_;          // per 2x2 blocks: uniform class + 1, 0 = refine
   std::vector<std::uint8_t> coarse_;        // the cells' classes (bordered), 3x3 min and max
+  std::vector<std::uint8_t> sy_, su_, sv_, sc_;  // per cell: its sample block's planes and class
+  std::uint64_t recip_[256] = {};           // plate: 2^32 / max(py - 16, 4) + 1 (exact division)
   // The planes of block (bx, by): its own, or its cell's sample when the cell was uniform.
   std::size_t plane_index(int bx, int by) const noexcept {
     const std::size_t c = static_cast<std::size_t>(by >> 1) * ((cw_ + 1) / 2) + (bx >> 1);
