@@ -895,11 +895,26 @@ std::int32_t Segmenter::holes(std::int32_t nk, const Box& box, int /*max_hole*/)
   return ng;
 }
 
-// Full-resolution class of one pixel: its own colour (BGR) or its own luma with its block's
-// chroma (YUV), against the key and the plate.
-int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
-  const std::size_t bi = plane_index(x >> 1, y >> 1);
-  const std::size_t bo = static_cast<std::size_t>(y >> 1) * cw_ + (x >> 1);  // own block
+// The blocks around block (bx, by) (itself included, row by row) with their planes' index and
+// mean luma: what pixel_class() chooses the chroma of an edge pixel from.
+void Segmenter::neighbours(int bx, int by, Neighbours& nb) const noexcept {
+  nb.bx = bx, nb.by = by, nb.n = 0;
+  nb.bi = plane_index(bx, by);
+  nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int nx = bx + dx, ny = by + dy;
+      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
+      const std::size_t j = plane_index(nx, ny);
+      nb.j[nb.n] = j, nb.y[nb.n] = by_[j], nb.x2[nb.n] = 2 * nx, nb.y2[nb.n] = 2 * ny;
+      ++nb.n;
+    }
+}
+
+// Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
+// block's chroma (YUV), against the key and the plate.
+int Segmenter::pixel_class(const FrameView& f, int x, int y, const Neighbours& nb) const noexcept {
+  const std::size_t bi = nb.bi, bo = nb.bo;
   int yy, uu, vv;
   if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
     const std::uint8_t* p = f.planes[0] + static_cast<std::size_t>(y) * f.strides[0] + 3 * x;
@@ -923,17 +938,12 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y) const noexcept {
       // such as JPEG): the pixel takes the chroma of the block around it (its own or a
       // neighbour) whose mean luma is nearest its own, so the full-resolution luma edge
       // places the boundary (right for chroma averaged over the block, as ISPs make it).
-      const int bx = x >> 1, by = y >> 1;
       int best = 1 << 30;
       std::size_t bj = bi;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int nx = bx + dx, ny = by + dy;
-          if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
-          const std::size_t j = plane_index(nx, ny);
-          const int d = std::abs(by_[j] - yy) + (std::abs(2 * nx - x) + std::abs(2 * ny - y)) / 2;
-          if (d < best) best = d, bj = j;
-        }
+      for (int i = 0; i < nb.n; ++i) {
+        const int d = std::abs(nb.y[i] - yy) + (std::abs(nb.x2[i] - x) + std::abs(nb.y2[i] - y)) / 2;
+        if (d < best) best = d, bj = nb.j[i];
+      }
       if (yuv) uu = bu_[bj], vv = bv_[bj];
       k = key_class(yy, bu_[bj], bv_[bj]);
       lean = k == 1 && key_leans_screen(yy, bu_[bj], bv_[bj]);
@@ -971,6 +981,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
   std::uint8_t* m = out.mask.data.data();
   const int w = w_, h = h_;
   int area = 0, px0 = w, px1 = -1, py0 = h, py1 = -1;
+  Neighbours nb;
   for (int by = by0; by <= by1; ++by) {
     const std::uint8_t* r0 = km + static_cast<std::size_t>(by) * s;  // row above (padded)
     const std::uint8_t* r1 = r0 + s;
@@ -982,16 +993,13 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       const int n = r0[c - 1] + r0[c] + r0[c + 1] + r1[c - 1] + r1[c + 1] + r2[c - 1] + r2[c] + r2[c + 1];
       if (!self && n == 0) continue;
       const int x0 = 2 * bx, x1 = std::min(x0 + 1, w - 1);
+      const bool inner = self && n == 8;
+      if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
+      if (!inner) neighbours(bx, by, nb);
       bool any = false;
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {
-          bool on;
-          if (self && n == 8)
-            on = !(have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]);
-          else {
-            on = pixel_class(f, x, y) != 0;
-          }
-          if (!on) continue;
+          if (!inner && pixel_class(f, x, y, nb) == 0) continue;
           m[static_cast<std::size_t>(y) * w + x] = 255;
           ++area;
           any = true;
