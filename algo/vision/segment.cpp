@@ -907,6 +907,12 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) const noexcept {
       if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
       const std::size_t j = plane_index(nx, ny);
       nb.j[nb.n] = j, nb.y[nb.n] = by_[j], nb.x2[nb.n] = 2 * nx, nb.y2[nb.n] = 2 * ny;
+      const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
+      const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
+      nb.along[nb.n] = along;
+      nb.hue[nb.n] = static_cast<std::uint8_t>((perp * 256 > tan2_ * along + (6 << 16)) |
+                                               (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
+                                               (perp * 256 <= tan2_ * along) << 2);
       ++nb.n;
     }
 }
@@ -938,15 +944,27 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, const Neighbours& n
       // such as JPEG): the pixel takes the chroma of the block around it (its own or a
       // neighbour) whose mean luma is nearest its own, so the full-resolution luma edge
       // places the boundary (right for chroma averaged over the block, as ISPs make it).
-      int best = 1 << 30;
-      std::size_t bj = bi;
+      int best = 1 << 30, bn = -1;
       for (int i = 0; i < nb.n; ++i) {
         const int d = std::abs(nb.y[i] - yy) + (std::abs(nb.x2[i] - x) + std::abs(nb.y2[i] - y)) / 2;
-        if (d < best) best = d, bj = nb.j[i];
+        if (d < best) best = d, bn = i;
       }
+      const std::size_t bj = bn < 0 ? bi : nb.j[bn];
       if (yuv) uu = bu_[bj], vv = bv_[bj];
-      k = key_class(yy, bu_[bj], bv_[bj]);
-      lean = k == 1 && key_leans_screen(yy, bu_[bj], bv_[bj]);
+      if (bn < 0) {
+        k = key_class(yy, bu_[bj], bv_[bj]);
+        lean = k == 1 && key_leans_screen(yy, bu_[bj], bv_[bj]);
+      } else {  // key_class() and key_leans_screen() from the neighbour's chroma terms
+        const std::int32_t along = nb.along[bn], yb = std::max(yy - 16, 12);
+        const int hue = nb.hue[bn];
+        if (along < thr_fg_ * yb || (hue & 1) || yy > y_person_)
+          k = 2;
+        else if (along >= thr_bg_ * yb && (hue & 2) && yy <= y_unsure_)
+          k = 0;
+        else
+          k = 1;
+        lean = k == 1 && along >= ((thr_bg_ + thr_fg_) >> 1) * yb && (hue & 4) && yy <= y_unsure_;
+      }
     }
   }
   if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint

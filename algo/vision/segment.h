@@ -112,6 +112,8 @@ class Segmenter {
     std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
     std::size_t j[9];
     int y[9], x2[9], y2[9];  // mean luma, 2 x block column and row
+    std::int32_t along[9];   // the key's chroma terms (key_class() without the luma tests)
+    std::uint8_t hue[9];     // bit 0: hue far off (person), 1: hue and length of a screen, 2: leans
   };
   void neighbours(int bx, int by, Neighbours& nb) const noexcept;
   int pixel_class(const FrameView& f, int x, int y, const Neighbours& nb) const noexcept;
