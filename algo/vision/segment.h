@@ -95,15 +95,28 @@ class Segmenter {
   };
   void legacy_key(const FrameView& frame, std::uint8_t* key) noexcept;
   void block_span(const FrameView& frame, int by, int bx0, int bx1, int step) noexcept;
+  void coarse_samples(const FrameView& frame) noexcept;
+  void classify_coarse(bool plate, long& key_bg, long& disagree) noexcept;
+  void plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row, int bx0,
+                  int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept;
   void estimate_screen() noexcept;
-  void classify_span(int by, int bx0, int bx1, int step, bool plate, long& key_bg, long& disagree) noexcept;
+  void classify_span(int by, int bx0, int bx1, bool plate) noexcept;
   void classify_blocks(const FrameView& frame) noexcept;
   void majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept;
   std::int32_t label(const std::uint8_t* grid, int gw, int gh) noexcept;
   std::int32_t choose(std::int32_t nr, int scale) noexcept;
   std::int32_t keep(std::int32_t nr, std::int32_t best, Box& box) noexcept;
   std::int32_t holes(std::int32_t nk, const Box& box, int max_hole) noexcept;
-  int pixel_class(const FrameView& f, int x, int y) const noexcept;
+  struct Neighbours {
+    int bx, by, n;
+    std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
+    std::size_t j[9];
+    int y[9], x2[9], y2[9];  // mean luma, 2 x block column and row
+    std::int32_t along[9];   // the key's chroma terms (key_class() without the luma tests)
+    std::uint8_t hue[9];     // bit 0: hue far off (person), 1: hue and length of a screen, 2: leans
+  };
+  void neighbours(int bx, int by, Neighbours& nb) const noexcept;
+  int pixel_class(const FrameView& f, int x, int y, const Neighbours& nb) const noexcept;
   int key_class(int y, int u, int v) const noexcept;
   bool key_leans_screen(int y, int u, int v) const noexcept;
   int plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept;
@@ -121,6 +134,8 @@ class Segmenter {
   std::vector<std::uint8_t> ignore_;        // per block: 1 = ignore
   std::vector<std::uint8_t> cell_;          // per 2x2 blocks: uniform class + 1, 0 = refine
   std::vector<std::uint8_t> coarse_;        // the cells' classes (bordered), 3x3 min and max
+  std::vector<std::uint8_t> sy_, su_, sv_, sc_;  // per cell: its sample block's planes and class
+  std::uint64_t recip_[256] = {};           // plate: 2^32 / max(py - 16, 4) + 1 (exact division)
   // The planes of block (bx, by): its own, or its cell's sample when the cell was uniform.
   std::size_t plane_index(int bx, int by) const noexcept {
     const std::size_t c = static_cast<std::size_t>(by >> 1) * ((cw_ + 1) / 2) + (bx >> 1);
