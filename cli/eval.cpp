@@ -69,7 +69,8 @@ struct EvalArgs {
   int lag = 12;
   double fps = 30;
   bool no_full = false;
-  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = 0, facing = 0, turn_cost = 0.25;
+  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = score_to_double(AppearanceOptions{}.weight), facing = 0,
+         turn_cost = score_to_double(TrackerOptions{}.turn_cost);
   unsigned colours = 0;
   bool no_twins = false;
 };

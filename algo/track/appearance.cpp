@@ -7,8 +7,6 @@
 
 namespace posegraph {
 namespace {
-// The head's samples count this many times: they are few, and they alone tell front from back.
-constexpr int kHeadWeight = 4;
 // The facing cue is the wrongly called head samples over at least this many: a node that shows
 // only one or two head samples gives that much less evidence, not a full-weight guess.
 constexpr int kFacingSamples = 8;
@@ -71,6 +69,12 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
                     std::abs((x[2] << 8) - st.mean[2]);
       cost[c] = static_cast<std::uint8_t>(std::min(255, (d * 255 / opt_.tolerance) >> 8));
     }
+    // The evidence against a label is how much worse its class explains the sample than the
+    // class that explains it best: a colour no class fits (an edge, shading) or that two
+    // classes share (a shirt and trousers of one colour) is no evidence for any node.
+    int best = 255;
+    for (int c = 1; c < kAppearanceClassCount; ++c) best = std::min<int>(best, cost[c]);
+    for (int c = 1; c < kAppearanceClassCount; ++c) cost[c] = static_cast<std::uint8_t>(cost[c] - best);
   }
 }
 
@@ -87,9 +91,8 @@ Score AppearanceModel::penalty(int node) const noexcept {
       ++head;
       wrong += skin_[static_cast<std::size_t>(s)] != (label == static_cast<int>(PartLabel::Face));
     }
-    const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? kHeadWeight : 1;
-    sum += w * cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
-    n += w;
+    sum += cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
+    ++n;
   }
   if (n == 0) return 0;
   const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);

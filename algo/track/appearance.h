@@ -21,10 +21,9 @@
 namespace posegraph {
 
 struct AppearanceOptions {
-  // Penalty weight (Q15; 0: appearance off). Off by default: on the project's own renders
-  // (test_cmu, subject 08 in the graph's colours) weight 1 makes the path worse (95.1 mm, 1.91 x
-  // the oracle, against 85.2 mm, 1.72 x without); it pays only where the person may face away.
-  Score weight = 0;
+  // Penalty weight (Q15; 0: appearance off). 1 was best of 0.5, 1 and 2 on the tuning split
+  // (06_01, 06_10, 06_14; issue 9 note).
+  Score weight = kScoreOne;
   int warmup = 5;            // confident frames before the model is used
   int rate_shift = 5;        // refresh rate 1/32 per confident frame after the warm-up
   int tolerance = 48;        // colour distance (|dY|/2 + |dCb| + |dCr|) that costs the most
@@ -48,7 +47,11 @@ class AppearanceModel {
   // Per frame, before penalty(): the frame's colour samples (4 bytes each).
   void prepare(std::span<const std::uint8_t> samples) noexcept;
   // Mean colour cost (Q15, 0 = every visible part matches) of the prepared frame under the
-  // node's part labels, times the weight.
+  // node's part labels, times the weight. A sample's cost under a label is how much worse the
+  // label's class explains its colour than the best class does (0 where no class is better).
+  // Every sample counts once: weighting the head more made the cue match the head's own turn,
+  // which the body's posture does not follow (test_cmu's subject 08 went from 1.72 x to
+  // 1.91 x the oracle with head samples counted 4 times; issue 9 note).
   Score penalty(int node) const noexcept;
   // Learns from a confidently matched frame committed to `node`.
   void learn(int node, std::span<const std::uint8_t> samples) noexcept;
