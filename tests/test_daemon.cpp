@@ -8,12 +8,17 @@
 #include <functional>
 #include <thread>
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include "algo/mocap/motion_gen.h"
 #include "algo/offline/build.h"
 #include "algo/offline/clip_renderer.h"
 #include "algo/track/frame_pipeline.h"
 #include "daemon/daemon.h"
 #include "daemon/mock/recording_notifier.h"
+#include "daemon/setup_monitor.h"
+#include "hal/log/log.h"
 #include "daemon/modbus/registers.h"
 #include "hal/mock/mock_camera.h"
 #include "hal/mock/mock_clock.h"
@@ -275,4 +280,147 @@ TEST(Daemon, GarbageAndWrongSizeFrames) {
   ASSERT_TRUE(eventually([&] { return cam.bad_frames() >= 20 && d.frames_processed() > 40; }));
   EXPECT_TRUE(d.snapshots().read().status & kStatusOnline);
   d.stop();
+}
+
+namespace {
+// The daemon's log, written to a temporary file while in scope.
+class LogFile {
+ public:
+  LogFile() : fd_(::memfd_create("posegraph-test-log", MFD_CLOEXEC)) { set_log_fd(fd_); }
+  ~LogFile() {
+    set_log_fd(2);
+    ::close(fd_);
+  }
+  std::string text() const {
+    std::string s;
+    char buf[4096];
+    for (off_t at = 0;;) {
+      const ssize_t n = ::pread(fd_, buf, sizeof buf, at);
+      if (n <= 0) break;
+      s.append(buf, static_cast<std::size_t>(n));
+      at += n;
+    }
+    return s;
+  }
+
+ private:
+  int fd_;
+};
+
+bool any_note_has(const RecordingNotifier& n, const std::string& what) {
+  for (const auto& m : n.messages())
+    if (m.find(what) != std::string::npos) return true;
+  return false;
+}
+}  // namespace
+
+// A daemon on a mock camera that plays each frame once, fed one frame at a time so none is
+// dropped; its log kept.
+struct SetupRig {
+  explicit SetupRig(const Graph& g, DaemonConfig c = config())
+      : cfg(std::move(c)), d(cfg, DaemonParts{g, cam, nullptr, clock, notes}) {
+    cam.set_loop(false);
+  }
+  static DaemonConfig config() {
+    DaemonConfig c = base_config(2);
+    c.timeout_ms = 10000;  // the STATUS note (5 s of mock time) is not a camera timeout
+    return c;
+  }
+  // `step` of mock time passes after each frame.
+  void play(const std::vector<const Image8*>& frames, std::chrono::milliseconds step = {}) {
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const std::uint64_t before = d.frames_processed();
+      cam.queue_frame(*frames[i]);
+      ASSERT_TRUE(eventually([&] { return d.frames_processed() == before + 1; })) << "frame " << i;
+      clock.advance(step);
+    }
+  }
+  LogFile logs;
+  hal::MockClock clock;
+  hal::MockCamera cam{clock};
+  RecordingNotifier notes;
+  DaemonConfig cfg;
+  Daemon d;
+};
+
+// check-setup's checks inside posegraphd: the empty scene, then the person holding the T-stance,
+// each once, in the log and in STATUS; a camera that sees no screen is called unusable.
+TEST(Daemon, SetupIsCheckedOnTheFirstFramesInLogAndStatus) {
+  const World& w = world();
+  {
+    SetupRig r(w.graph);
+    ASSERT_TRUE(r.d.start().ok());
+    const Image8 green = empty_green();
+    std::vector<const Image8*> frames(SetupMonitor::kSceneFrames + 2, &green);
+    // The person walks in and holds the T-stance (the demo's first frame) for a moment, as an
+    // integrator is asked to, then performs.
+    for (int i = 0; i < 4 + SetupMonitor::kPersonFrames; ++i) frames.push_back(&w.frames.front());
+    for (const Image8& f : w.frames) frames.push_back(&f);
+    r.play(frames);
+    r.clock.advance(std::chrono::seconds(6));  // a STATUS note is due
+    ASSERT_TRUE(eventually([&] { return any_note_has(r.notes, ", setup "); }));
+    r.d.stop();
+    const std::string log = r.logs.text();
+    EXPECT_NE(log.find("[setup] info: empty scene: screen: Y"), std::string::npos) << log;
+    EXPECT_NE(log.find("[setup] info: person in the T-stance: apparent height"), std::string::npos) << log;
+    EXPECT_EQ(log.find("UNUSABLE"), std::string::npos) << log;
+    // The rendered body is the standard one, through the graph's own camera: its size agrees.
+    EXPECT_EQ(log.find("apparent size"), std::string::npos) << log;
+    EXPECT_TRUE(any_note_has(r.notes, ", setup ok") || any_note_has(r.notes, " warning")) << r.notes.messages().back();
+  }
+  {
+    SetupRig r(w.graph);
+    ASSERT_TRUE(r.d.start().ok());
+    const Image8 black(640, 480, 3, 0);
+    r.play(std::vector<const Image8*>(SetupMonitor::kSceneFrames, &black));
+    r.clock.advance(std::chrono::seconds(6));
+    ASSERT_TRUE(eventually([&] { return any_note_has(r.notes, ", setup UNUSABLE"); }));
+    r.d.stop();
+    const std::string log = r.logs.text();
+    EXPECT_NE(log.find("[setup] error: UNUSABLE: empty scene: no keying screen found"), std::string::npos) << log;
+  }
+}
+
+// Furniture moved in after the plate was made: the segmenter keeps it (a person-sized red
+// box), no posture matches it; after absorb_still_s of standing still it is learned into the
+// plate, and a person who then comes in beside it is tracked.
+TEST(Daemon, AStillObjectNoPostureMatchesIsLearnedIntoThePlate) {
+  const World& w = world();
+  DaemonConfig cfg = SetupRig::config();
+  cfg.plate_frames = 5;
+  cfg.absorb_still_s = 3;
+  SetupRig r(w.graph, cfg);
+  ASSERT_TRUE(r.d.start().ok());
+  auto status = [&] { return r.d.snapshots().read().status; };
+  const Image8 green = empty_green();
+  r.play(std::vector<const Image8*>(5, &green), std::chrono::milliseconds(100));
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusPlate) != 0; }));
+  auto with_prop = [](Image8 f) {
+    for (int y = 150; y < 460; ++y)
+      for (int x = 10; x < 70; ++x) {
+        std::uint8_t* p = f.row(y) + 3 * x;
+        p[0] = 40, p[1] = 40, p[2] = 170;
+      }
+    return f;
+  };
+  const Image8 prop = with_prop(green);
+  // Still for 2 s: nothing yet; it is offered as the person and matches nothing.
+  r.play(std::vector<const Image8*>(3, &prop), std::chrono::seconds(1));
+  EXPECT_EQ(r.logs.text().find("stood still"), std::string::npos);
+  EXPECT_FALSE(status() & kStatusNoPerson);
+  EXPECT_FALSE(status() & kStatusTracking);
+  // Past 3 s: learned into a new plate from the next 5 frames.
+  r.play(std::vector<const Image8*>(8, &prop), std::chrono::milliseconds(500));
+  ASSERT_TRUE(eventually([&] { return (status() & kStatusNoPerson) != 0; })) << r.logs.text();
+  const std::string log = r.logs.text();
+  EXPECT_NE(log.find("something has stood still at 60x310+10+150 for 3 s"), std::string::npos) << log;
+  EXPECT_NE(log.find("the still object is part of the clean plate now"), std::string::npos) << log;
+  // A person comes in beside it: tracked, the object is background.
+  std::vector<Image8> person;
+  for (const Image8& f : w.frames) person.push_back(with_prop(f));
+  std::vector<const Image8*> frames;
+  for (const Image8& f : person) frames.push_back(&f);
+  r.play(frames, std::chrono::milliseconds(33));
+  EXPECT_TRUE(status() & kStatusTracking) << status();
+  r.d.stop();
 }
