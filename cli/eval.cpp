@@ -73,6 +73,8 @@ struct EvalArgs {
          turn_cost = score_to_double(TrackerOptions{}.turn_cost);
   unsigned colours = 0;
   bool no_twins = false;
+  int head_weight = AppearanceOptions{}.head_weight;
+  bool excess_cost = false;
 };
 
 int run_eval(const EvalArgs& a) {
@@ -104,6 +106,8 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.appearance.weight = static_cast<Score>(std::lround(a.appearance * kScoreOne));
   opt.tracker.appearance.facing_weight = static_cast<Score>(std::lround(a.facing * kScoreOne));
   opt.tracker.turn_cost = static_cast<Score>(std::lround(a.turn_cost * kScoreOne));
+  opt.tracker.appearance.head_weight = a.head_weight;
+  opt.tracker.appearance.excess_cost = a.excess_cost;
   opt.tracker.twins = !a.no_twins;
   std::string err;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
@@ -147,6 +151,10 @@ Command add_eval(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 8.0));
   cmd->add_flag("--no-twins", a->no_twins, "Leave the hypotheses' heading and mirror twins out of the candidates");
+  cmd->add_option("--head-weight", a->head_weight, "How many times the colour cue counts the head's samples")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 8));
+  cmd->add_flag("--excess-cost", a->excess_cost, "Cost a colour sample by how much worse its label's class explains it than the best class");
   return {cmd, [a] { return run_eval(*a); }};
 }
 

@@ -25,6 +25,7 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
   for (int l = 0; l < kPartLabelCount; ++l)
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
   opt_.tolerance = std::max(1, opt_.tolerance);
+  opt_.head_weight = std::max(0, opt_.head_weight);
   reset();
 }
 
@@ -69,12 +70,13 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
                     std::abs((x[2] << 8) - st.mean[2]);
       cost[c] = static_cast<std::uint8_t>(std::min(255, (d * 255 / opt_.tolerance) >> 8));
     }
-    // The evidence against a label is how much worse its class explains the sample than the
-    // class that explains it best: a colour no class fits (an edge, shading) or that two
-    // classes share (a shirt and trousers of one colour) is no evidence for any node.
-    int best = 255;
-    for (int c = 1; c < kAppearanceClassCount; ++c) best = std::min<int>(best, cost[c]);
-    for (int c = 1; c < kAppearanceClassCount; ++c) cost[c] = static_cast<std::uint8_t>(cost[c] - best);
+    // excess_cost: the evidence against a label is how much worse its class explains the sample
+    // than the class that explains it best.
+    if (opt_.excess_cost) {
+      int best = 255;
+      for (int c = 1; c < kAppearanceClassCount; ++c) best = std::min<int>(best, cost[c]);
+      for (int c = 1; c < kAppearanceClassCount; ++c) cost[c] = static_cast<std::uint8_t>(cost[c] - best);
+    }
   }
 }
 
@@ -91,8 +93,9 @@ Score AppearanceModel::penalty(int node) const noexcept {
       ++head;
       wrong += skin_[static_cast<std::size_t>(s)] != (label == static_cast<int>(PartLabel::Face));
     }
-    sum += cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
-    ++n;
+    const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? opt_.head_weight : 1;
+    sum += w * cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
+    n += w;
   }
   if (n == 0) return 0;
   const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);

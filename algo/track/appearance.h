@@ -21,9 +21,21 @@
 namespace posegraph {
 
 struct AppearanceOptions {
-  // Penalty weight (Q15; 0: appearance off). 1 was best of 0.5, 1 and 2 on the tuning split
-  // (06_01, 06_10, 06_14; issue 9 note).
-  Score weight = kScoreOne;
+  // Penalty weight (Q15; 0: appearance off). Off by default: on the project's own renders
+  // (test_cmu, subject 08 in the graph's colours) weight 1 makes the path worse (93.5 mm, 1.88 x
+  // the oracle, against 84.4 mm, 1.70 x without, in posegraph eval); the cause is the head
+  // weighting (head_weight below).
+  Score weight = 0;
+  // Head (face, hair) samples count this many times. 4 lets the head tell front from back, but
+  // makes the cue match the head's own turn between postures, which the body does not follow:
+  // on subject 08 in the graph's colours, weights 4/2/1/0 give 93.5/87.2/85.7/88.1 mm (84.4 off).
+  // With 1 (and excess_cost) subject 08 is 84.1 mm, but the held-out person who starts facing
+  // away is not turned round (issue 9 note), so the default stays 4.
+  int head_weight = 4;
+  // A sample's cost under a label is how much worse its class explains the colour than the
+  // class that explains it best (colours no class fits, or two classes share, are then no
+  // evidence), instead of its distance to the label's class.
+  bool excess_cost = false;
   int warmup = 5;            // confident frames before the model is used
   int rate_shift = 5;        // refresh rate 1/32 per confident frame after the warm-up
   int tolerance = 48;        // colour distance (|dY|/2 + |dCb| + |dCr|) that costs the most
@@ -47,11 +59,7 @@ class AppearanceModel {
   // Per frame, before penalty(): the frame's colour samples (4 bytes each).
   void prepare(std::span<const std::uint8_t> samples) noexcept;
   // Mean colour cost (Q15, 0 = every visible part matches) of the prepared frame under the
-  // node's part labels, times the weight. A sample's cost under a label is how much worse the
-  // label's class explains its colour than the best class does (0 where no class is better).
-  // Every sample counts once: weighting the head more made the cue match the head's own turn,
-  // which the body's posture does not follow (test_cmu's subject 08 went from 1.72 x to
-  // 1.91 x the oracle with head samples counted 4 times; issue 9 note).
+  // node's part labels (head samples head_weight times), times the weight.
   Score penalty(int node) const noexcept;
   // Learns from a confidently matched frame committed to `node`.
   void learn(int node, std::span<const std::uint8_t> samples) noexcept;
