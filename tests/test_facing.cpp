@@ -88,7 +88,7 @@ EvalOptions other_person(double heading = 0, double turn = 0, bool appearance = 
   o.build.girth = 1.15, o.build.limbs = 0.93;
   o.screen.palette = palette_from_seed(7);
   o.heading_deg = heading, o.turn_deg = turn;
-  o.tracker.appearance.weight = kScoreOne;  // the colour cue on (the default since issue 9)
+  o.tracker.appearance.weight = kScoreOne;  // the colour cue on (off by default)
   if (!appearance) {  // as before issue 9: silhouette only, no twins, turning round costs nothing
     o.tracker.appearance.weight = o.tracker.appearance.facing_weight = 0;
     o.tracker.twins = false;
