@@ -7,8 +7,6 @@
 
 namespace posegraph {
 namespace {
-// The head's samples count this many times: they are few, and they alone tell front from back.
-constexpr int kHeadWeight = 4;
 // The facing cue is the wrongly called head samples over at least this many: a node that shows
 // only one or two head samples gives that much less evidence, not a full-weight guess.
 constexpr int kFacingSamples = 8;
@@ -27,6 +25,7 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
   for (int l = 0; l < kPartLabelCount; ++l)
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
   opt_.tolerance = std::max(1, opt_.tolerance);
+  opt_.head_weight = std::max(0, opt_.head_weight);
   reset();
 }
 
@@ -71,6 +70,13 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
                     std::abs((x[2] << 8) - st.mean[2]);
       cost[c] = static_cast<std::uint8_t>(std::min(255, (d * 255 / opt_.tolerance) >> 8));
     }
+    // excess_cost: the evidence against a label is how much worse its class explains the sample
+    // than the class that explains it best.
+    if (opt_.excess_cost) {
+      int best = 255;
+      for (int c = 1; c < kAppearanceClassCount; ++c) best = std::min<int>(best, cost[c]);
+      for (int c = 1; c < kAppearanceClassCount; ++c) cost[c] = static_cast<std::uint8_t>(cost[c] - best);
+    }
   }
 }
 
@@ -87,7 +93,7 @@ Score AppearanceModel::penalty(int node) const noexcept {
       ++head;
       wrong += skin_[static_cast<std::size_t>(s)] != (label == static_cast<int>(PartLabel::Face));
     }
-    const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? kHeadWeight : 1;
+    const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? opt_.head_weight : 1;
     sum += w * cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
     n += w;
   }
