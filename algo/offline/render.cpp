@@ -39,7 +39,7 @@ enum Part : std::uint8_t {
 using Role = JointRole;
 using Side = JointSide;
 using Label = JointLabel;
-constexpr Side kNone = Side::None, kLeft = Side::Left, kRight = Side::Right;
+constexpr Side kLeft = Side::Left, kRight = Side::Right;
 
 std::uint8_t side_part(Side s, Part left, Part right) {
   return s == kRight ? right : (s == kLeft ? left : kOther);
