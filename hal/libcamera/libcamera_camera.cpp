@@ -474,7 +474,7 @@ CameraStatus LibcameraCamera::map_buffers(PixelFormat format, unsigned int strid
   mappings_.reserve(buffers.size() * 3);
   views_.reserve(buffers.size());
   for (const auto& b : buffers) {
-    const lc_compat::Planes planes = lc_compat::planes(*b);
+    lc_compat::Planes planes = lc_compat::planes(*b);  // a const reference (0.0.3) or a span of const planes (0.7)
     if (planes.empty() || (planes.size() != 1 && planes.size() < planes_needed)) {
       message_.set("libcamera: camera %s: buffer has %zu planes, %zu needed", id, planes.size(),
                    planes_needed);
