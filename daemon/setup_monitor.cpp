@@ -61,32 +61,19 @@ void SetupMonitor::on_frame(const FrameView& frame, FramePipeline& p, const Trac
   }
 }
 
-SetupMonitor::State SetupMonitor::state() const noexcept {
-  if (!scene_fd_.usable() || !person_fd_.usable()) return State::Unusable;
-  if (!scene_done_ || !person_done_) return State::Checking;
-  const int w = scene_fd_.count_of(SetupFindings::Level::Warning) + person_fd_.count_of(SetupFindings::Level::Warning);
-  return w ? State::Warnings : State::Ok;
-}
-
 const char* SetupMonitor::summary() noexcept {
-  switch (state()) {
-    case State::Unusable:
-      return "UNUSABLE (see the log)";
-    case State::Ok:
-      return "ok";
-    case State::Warnings: {
-      const int w =
-          scene_fd_.count_of(SetupFindings::Level::Warning) + person_fd_.count_of(SetupFindings::Level::Warning);
-      std::snprintf(summary_, sizeof summary_, "%d warning%s (see the log)", w, w == 1 ? "" : "s");
-      return summary_;
-    }
-    case State::Checking:
-      break;
+  using L = SetupFindings::Level;
+  if (!scene_fd_.usable() || !person_fd_.usable()) return "UNUSABLE (see the log)";
+  if (!scene_done_ || !person_done_) {
+    std::snprintf(summary_, sizeof summary_, "checking (%s)",
+                  !scene_done_ && !person_done_ ? "empty scene, T-stance"
+                  : !scene_done_                ? "empty scene"
+                                                : "T-stance");
+    return summary_;
   }
-  std::snprintf(summary_, sizeof summary_, "checking (%s)",
-                !scene_done_ && !person_done_ ? "empty scene, T-stance"
-                : !scene_done_                ? "empty scene"
-                                              : "T-stance");
+  const int w = scene_fd_.count_of(L::Warning) + person_fd_.count_of(L::Warning);
+  if (w == 0) return "ok";
+  std::snprintf(summary_, sizeof summary_, "%d warning%s (see the log)", w, w == 1 ? "" : "s");
   return summary_;
 }
 

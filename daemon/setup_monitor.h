@@ -28,14 +28,8 @@ class SetupMonitor {
   void on_frame(const FrameView& frame, FramePipeline& p, const TrackOutput* out) noexcept;
   void restart_scene() noexcept;  // the scene changed (a new plate was asked for)
 
-  enum class State : std::uint8_t { Checking, Ok, Warnings, Unusable };
-  State state() const noexcept;
-  // For STATUS: "checking", "ok", "2 warnings", "UNUSABLE" (the reasons are in the log).
+  // For STATUS: "checking (...)", "ok", "2 warnings (see the log)", "UNUSABLE (see the log)".
   const char* summary() noexcept;
-  const SetupFindings& scene_findings() const noexcept { return scene_fd_; }
-  const SetupFindings& person_findings() const noexcept { return person_fd_; }
-  bool scene_done() const noexcept { return scene_done_; }
-  bool person_done() const noexcept { return person_done_; }
 
  private:
   bool in_tstance(std::uint32_t node) const noexcept;
