@@ -6,7 +6,8 @@
 # The package depends on Raspberry Pi OS's own libcamera and never carries this one.
 #   scripts/build-libcamera-cross.sh BUILD_DIR
 # Prefix: BUILD_DIR/libcamera-aarch64/prefix (pkg-config files in lib/aarch64-linux-gnu/pkgconfig).
-# Cached: skipped when the prefix holds a stamp with the SHA256 of the tarball, this script and
+# Cached: skipped when the prefix holds a stamp with the SHA256 of the tarball, this script,
+# scripts/libcamera-vendor-common.sh and
 # the meson cross file (toolchains/aarch64-linux-gnu.meson).
 # Tarball: $POSEGRAPH_VENDOR_DIR (default ../shared/vendor beside the checkout).
 # Installs its Debian build dependencies (the cross compiler, meson, libyaml-dev:arm64) with
@@ -30,7 +31,10 @@ fi
 WORK="$BUILD/libcamera-aarch64"
 PREFIX="$WORK/prefix"
 STAMP="$PREFIX/.stamp-sha256"
-SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1) $(sha256sum "$CROSS" | cut -d' ' -f1)"
+COMMON="$SRC/scripts/libcamera-vendor-common.sh"
+# shellcheck source=libcamera-vendor-common.sh
+. "$COMMON"
+SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1) $(sha256sum "$CROSS" | cut -d' ' -f1) $(sha256sum "$COMMON" | cut -d' ' -f1)"
 if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$SHA" ]; then
   echo "build-libcamera-cross.sh: $PREFIX is up to date (sha256 ${SHA%% *})"
   exit 0
@@ -43,41 +47,9 @@ fi
 # virtual pipeline is not built), no udev (the uvcvideo pipeline enumerates without it).
 DEPS=(meson ninja-build pkg-config python3-jinja2 python3-ply python3-yaml g++-aarch64-linux-gnu
       libyaml-dev:arm64 libssl-dev:arm64)
-missing=()
-for p in "${DEPS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  if [ "$(id -u)" -ne 0 ]; then
-    echo "build-libcamera-cross.sh: missing Debian packages: ${missing[*]} (run as root or install them)" >&2
-    exit 1
-  fi
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
-
-# Meson checks Python modules with the first python3 on PATH: make it Debian's (a pyenv shim
-# would hide python3-jinja2/ply/yaml).
-export PATH="/usr/bin:/bin:$PATH"
-
-rm -rf "$WORK"
-mkdir -p "$WORK"
-tar -xzf "$TARBALL" -C "$WORK"
-mv "$WORK/libcamera-0.7.1" "$WORK/src"
-# A git archive has no version file: without one libcamera would take its version from
-# `git describe` of whatever repository encloses the build tree (posegraph's).
-echo "0.7.1+rpt20260429" >"$WORK/src/.tarball-version"
+lc_install_deps build-libcamera-cross.sh "${DEPS[@]}"
+lc_extract "$TARBALL" "$WORK"
 start=$(date +%s)
-# buildtype plain: the library is only linked against, never shipped, so no optimisation.
-meson setup "$WORK/build" "$WORK/src" --cross-file "$CROSS" --prefix "$PREFIX" \
-  --libdir lib/aarch64-linux-gnu --buildtype=plain --wrap-mode=nodownload \
-  -Dpipelines=uvcvideo -Dipas= -Dudev=disabled -Dv4l2=disabled -Dgstreamer=disabled \
-  -Dcam=disabled -Dqcam=disabled -Dlc-compliance=disabled -Dtest=false -Ddocumentation=disabled \
-  -Dpycamera=disabled -Dtracing=disabled -Drpi-awb-nn=disabled -Dsoftisp-gpu=disabled \
-  -Dandroid=disabled -Dlibdw=disabled -Dlibunwind=disabled -Dwerror=false >"$WORK/meson-setup.log" 2>&1 \
-  || { cat "$WORK/meson-setup.log" >&2; exit 1; }
-ninja -C "$WORK/build" -j"${POSEGRAPH_JOBS:-2}" src/libcamera/libcamera.so.0.7.1 >"$WORK/ninja.log" 2>&1 \
-  || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
-meson install -C "$WORK/build" --no-rebuild --quiet >>"$WORK/ninja.log" 2>&1 \
-  || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
+lc_build "$WORK" "$PREFIX" --cross-file "$CROSS" --libdir lib/aarch64-linux-gnu -Dpipelines=uvcvideo
 echo "$SHA" >"$STAMP"
 echo "build-libcamera-cross.sh: built libcamera $(PKG_CONFIG_LIBDIR="$PREFIX/lib/aarch64-linux-gnu/pkgconfig" pkg-config --modversion libcamera) for aarch64 into $PREFIX in $(( $(date +%s) - start )) s"

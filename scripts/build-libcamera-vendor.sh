@@ -29,8 +29,12 @@ fi
 WORK="$BUILD/libcamera-vendor"
 PREFIX="$WORK/prefix"
 STAMP="$PREFIX/.tarball-sha256"
-# The stamp: the SHA256 of the tarball, this script (a change of options rebuilds too) and the patch.
-SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1) $(sha256sum "$PATCH" | cut -d' ' -f1)"
+# The stamp: the SHA256 of the tarball, this script and the shared helper (a change of options
+# rebuilds too) and the patch.
+COMMON="$SRC/scripts/libcamera-vendor-common.sh"
+# shellcheck source=libcamera-vendor-common.sh
+. "$COMMON"
+SHA="$(sha256sum "$TARBALL" | cut -d' ' -f1) $(sha256sum "$0" | cut -d' ' -f1) $(sha256sum "$PATCH" | cut -d' ' -f1) $(sha256sum "$COMMON" | cut -d' ' -f1)"
 if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$SHA" ]; then
   echo "build-libcamera-vendor.sh: $PREFIX is up to date (sha256 ${SHA%% *})"
   exit 0
@@ -40,44 +44,10 @@ fi
 # (configuration files), libjpeg and libyuv (the virtual camera decodes JPEG frames and converts
 # them to NV12; without libyuv-dev meson would try to download it). No libevent: the cam app is off.
 DEPS=(meson ninja-build pkg-config python3-jinja2 python3-ply python3-yaml libyaml-dev libjpeg-dev libyuv-dev)
-missing=()
-for p in "${DEPS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  if [ "$(id -u)" -ne 0 ]; then
-    echo "build-libcamera-vendor.sh: missing Debian packages: ${missing[*]} (run as root or install them)" >&2
-    exit 1
-  fi
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-fi
-
-# Meson checks Python modules with the first python3 on PATH: make it Debian's, whose
-# python3-jinja2/ply/yaml were installed above (a pyenv shim would hide them).
-export PATH="/usr/bin:/bin:$PATH"
-
-rm -rf "$WORK"
-mkdir -p "$WORK"
-tar -xzf "$TARBALL" -C "$WORK"
-mv "$WORK/libcamera-0.7.1" "$WORK/src"
-# A git archive has no version file: without one libcamera would take its version from
-# `git describe` of whatever repository encloses the build tree (posegraph's).
-echo "0.7.1+rpt20260429" >"$WORK/src/.tarball-version"
+lc_install_deps build-libcamera-vendor.sh "${DEPS[@]}"
+lc_extract "$TARBALL" "$WORK"
 patch -p1 -s -d "$WORK/src" <"$PATCH"
 start=$(date +%s)
-# buildtype plain: no optimisation, no debug info (compiles fastest; the virtual camera's pixel
-# work is in the system's libyuv). werror off: it is not our code.
-meson setup "$WORK/build" "$WORK/src" --prefix "$PREFIX" --buildtype=plain --wrap-mode=nodownload \
-  -Dpipelines=virtual -Dipas= -Dudev=disabled -Dv4l2=disabled -Dgstreamer=disabled \
-  -Dcam=disabled -Dqcam=disabled -Dlc-compliance=disabled -Dtest=false -Ddocumentation=disabled \
-  -Dpycamera=disabled -Dtracing=disabled -Drpi-awb-nn=disabled -Dsoftisp-gpu=disabled \
-  -Dandroid=disabled -Dlibdw=disabled -Dlibunwind=disabled -Dwerror=false >"$WORK/meson-setup.log" 2>&1 \
-  || { cat "$WORK/meson-setup.log" >&2; exit 1; }
-# Only what is installed: libcamera and libcamera-base (not libipa, the apps' common library,
-# ipa_verify or the ipu3 tools, which `ninja all` would build too).
-ninja -C "$WORK/build" -j"${POSEGRAPH_JOBS:-2}" src/libcamera/libcamera.so.0.7.1 >"$WORK/ninja.log" 2>&1 \
-  || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
-meson install -C "$WORK/build" --no-rebuild --quiet >>"$WORK/ninja.log" 2>&1 \
-  || { tail -50 "$WORK/ninja.log" >&2; exit 1; }
+lc_build "$WORK" "$PREFIX" -Dpipelines=virtual
 echo "$SHA" >"$STAMP"
 echo "build-libcamera-vendor.sh: built libcamera $(PKG_CONFIG_PATH="$(dirname "$(find "$PREFIX" -name libcamera.pc | head -1)")" pkg-config --modversion libcamera) into $PREFIX in $(( $(date +%s) - start )) s"
