@@ -7,8 +7,7 @@
 #   scripts/build-libcamera-cross.sh BUILD_DIR
 # Prefix: BUILD_DIR/libcamera-aarch64/prefix (pkg-config files in lib/aarch64-linux-gnu/pkgconfig).
 # Cached: skipped when the prefix holds a stamp with the SHA256 of the tarball, this script,
-# scripts/libcamera-vendor-common.sh and
-# the meson cross file (toolchains/aarch64-linux-gnu.meson).
+# scripts/libcamera-vendor-common.sh and the meson cross file (toolchains/aarch64-linux-gnu.meson).
 # Tarball: $POSEGRAPH_VENDOR_DIR (default ../shared/vendor beside the checkout).
 # Installs its Debian build dependencies (the cross compiler, meson, libyaml-dev:arm64) with
 # apt-get when run as root and any are missing (arm64 must be a dpkg architecture already:

@@ -7,8 +7,8 @@
 # The extracted source gets a test-only patch, tests/libcamera/virtual-camera-test-knobs.patch:
 # the virtual camera can offer YUV420, RGB888 and BGR888 besides NV12 and can stop delivering
 # after N frames (virtual.yaml keys pixel_formats and stop_after_frames).
-# Cached: skipped when the prefix holds a stamp with the SHA256 of the tarball, this script and
-# the patch.
+# Cached: skipped when the prefix holds a stamp with the SHA256 of the tarball, this script,
+# scripts/libcamera-vendor-common.sh and the patch.
 # Tarball: $POSEGRAPH_VENDOR_DIR (default ../shared/vendor beside the checkout).
 # Installs its Debian build dependencies with apt-get when run as root and any are missing.
 set -euo pipefail
@@ -29,8 +29,7 @@ fi
 WORK="$BUILD/libcamera-vendor"
 PREFIX="$WORK/prefix"
 STAMP="$PREFIX/.tarball-sha256"
-# The stamp: the SHA256 of the tarball, this script and the shared helper (a change of options
-# rebuilds too) and the patch.
+# The stamp (a change of options rebuilds too).
 COMMON="$SRC/scripts/libcamera-vendor-common.sh"
 # shellcheck source=libcamera-vendor-common.sh
 . "$COMMON"
