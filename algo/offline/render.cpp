@@ -454,18 +454,7 @@ void compose_green_screen(const Image8& mask, const Image8* parts, const GreenSc
   const bool use_parts = parts && parts->width == w && parts->height == h && parts->channels == 1;
   constexpr Bgr kGreen{40, 170, 50};
 
-  // xorshift32; the sum of the four bytes of one draw is near-Gaussian (mean 510, sd 147.8).
-  std::uint32_t state = opt.seed * 2654435761u + 0x9E3779B9u;
-  if (state == 0) state = 1;
-  const double noise_gain = opt.noise_sigma / 147.8;
-  auto noise = [&]() {
-    state ^= state << 13;
-    state ^= state >> 17;
-    state ^= state << 5;
-    const int s = static_cast<int>((state & 0xFF) + ((state >> 8) & 0xFF) + ((state >> 16) & 0xFF) +
-                                   (state >> 24));
-    return (s - 510) * noise_gain;
-  };
+  SensorNoise noise(opt.seed, opt.noise_sigma);
   auto clamp8 = [](double v) {
     return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
   };

@@ -83,6 +83,27 @@ struct GreenScreenOptions {
   BodyPalette palette;       // the person's colours
 };
 
+// Sensor noise for composed frames: xorshift32, the sum of the four bytes of one draw is
+// near-Gaussian (mean 510, sd 147.8), scaled to `sigma` grey levels. The same seed gives the
+// same sequence.
+class SensorNoise {
+ public:
+  SensorNoise(unsigned seed, double sigma) : state_(seed * 2654435761u + 0x9E3779B9u), gain_(sigma / 147.8) {
+    if (state_ == 0) state_ = 1;
+  }
+  double operator()() {
+    state_ ^= state_ << 13;
+    state_ ^= state_ >> 17;
+    state_ ^= state_ << 5;
+    const int s = static_cast<int>((state_ & 0xFF) + ((state_ >> 8) & 0xFF) + ((state_ >> 16) & 0xFF) + (state_ >> 24));
+    return (s - 510) * gain_;
+  }
+
+ private:
+  std::uint32_t state_;
+  double gain_;
+};
+
 // Composes a colour test frame (BGR24) from a mask and part ids: a green backdrop with a
 // lighting gradient and noise, clothes and skin in non-green colours.
 void compose_green_screen(const Image8& mask, const Image8* parts, const GreenScreenOptions& opt,

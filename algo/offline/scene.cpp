@@ -1,5 +1,6 @@
 #include "algo/offline/scene.h"
 
+#include "algo/offline/render.h"
 #include "algo/vision/segment.h"
 
 #include <algorithm>
@@ -125,16 +126,7 @@ void compose_scene(const Image8& mask, const Image8* parts, const SceneOptions& 
       }
   }
 
-  std::uint32_t state = opt.seed * 2654435761u + 0x9E3779B9u;
-  if (state == 0) state = 1;
-  const double noise_gain = opt.noise_sigma / 147.8;
-  auto noise = [&]() {
-    state ^= state << 13;
-    state ^= state >> 17;
-    state ^= state << 5;
-    const int s = static_cast<int>((state & 0xFF) + ((state >> 8) & 0xFF) + ((state >> 16) & 0xFF) + (state >> 24));
-    return (s - 510) * noise_gain;
-  };
+  SensorNoise noise(opt.seed, opt.noise_sigma);
   const double g = std::clamp(opt.gradient, 0.0, 1.0);
   const double cx = 0.5 * w, cy = 0.5 * h;
   const Bgr screen{opt.screen_bgr[0] * opt.screen_gain, opt.screen_bgr[1] * opt.screen_gain,
