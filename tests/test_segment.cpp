@@ -344,3 +344,131 @@ TEST_F(SegmentTest, OddSizesAndStrides) {
   EXPECT_LT(std::abs(sil.area - count(truth)), count(truth) * 3 / 100);
 }
 
+
+// The region of interest (SegmentOptions::roi): a segmenter that classifies only around the
+// previous person's box (with a sparse watch elsewhere) must give the same silhouette, box, area
+// and status on every frame of a sequence as one that classifies every frame whole.
+namespace {
+
+// A one-channel image moved by (dx, dy); what leaves the frame is lost.
+Image8 moved(const Image8& m, int dx, int dy) {
+  Image8 out(m.width, m.height, 1, 0);
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x) {
+      const int sx = x - dx, sy = y - dy;
+      if (sx >= 0 && sy >= 0 && sx < m.width && sy < m.height) out.row(y)[x] = m.row(sy)[sx];
+    }
+  return out;
+}
+
+struct Placed {
+  int dx, dy;
+};
+
+// A frame with the rendered person at each offset, and optionally a 24x24 red square (a small
+// "person": the one tracked before somebody larger arrives).
+Image8 scene_with(const Image8& truth, const Image8& parts, std::vector<Placed> at, unsigned seed, bool square,
+                  Image8* mask = nullptr) {
+  Image8 m(truth.width, truth.height, 1, 0), p(truth.width, truth.height, 1, 0);
+  for (const Placed& a : at) {
+    const Image8 tm = moved(truth, a.dx, a.dy), tp = moved(parts, a.dx, a.dy);
+    for (std::size_t i = 0; i < m.data.size(); ++i)
+      if (tm.data[i]) m.data[i] = tm.data[i], p.data[i] = tp.data[i];
+  }
+  GreenScreenOptions g;
+  g.seed = seed, g.gradient = 0.5, g.noise_sigma = 6;
+  Image8 frame;
+  compose_green_screen(m, &p, g, frame);
+  if (square)
+    for (int y = 60; y < 84; ++y)
+      for (int x = 60; x < 84; ++x) {
+        std::uint8_t* q = frame.row(y) + 3 * x;
+        q[0] = 40, q[1] = 40, q[2] = 170;
+        m.row(y)[x] = 255;
+      }
+  if (mask) *mask = m;
+  return frame;
+}
+
+// Each frame through a region-following segmenter and a whole-frame one (BGR, or NV12 through
+// OpenCV); the silhouettes must be identical. Returns the region-following results.
+std::vector<Silhouette> same_as_whole(const std::vector<Image8>& frames, bool nv12, int w = 640, int h = 480) {
+  SegmentOptions whole_opt;
+  whole_opt.roi = false;
+  Segmenter roi(w, h), whole(w, h, whole_opt);
+  std::vector<Silhouette> out;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    FrameView v = frames[i].view_bgr();
+    const Yuv yuv = nv12 ? to_yuv(frames[i]) : Yuv{};
+    if (nv12) v = yuv.nv12();
+    v.width = w, v.height = h;
+    Silhouette a, b;
+    const bool fa = roi.segment(v, a), fb = whole.segment(v, b);
+    EXPECT_EQ(fa, fb) << "frame " << i;
+    EXPECT_EQ(a.status, b.status) << "frame " << i;
+    EXPECT_EQ(a.box, b.box) << "frame " << i;
+    EXPECT_EQ(a.area, b.area) << "frame " << i;
+    EXPECT_TRUE(a.mask.data == b.mask.data) << "frame " << i;
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_F(SegmentTest, RegionFollowsMovesJumpsAndLosses) {
+  // Small steps, a step past the margin, a jump across the frame, a frame without anybody (the
+  // track is lost) and the person back elsewhere.
+  const std::vector<std::vector<Placed>> seq = {{{0, 0}}, {{8, 0}}, {{16, 4}}, {{76, 0}},
+                                                {{-200, 0}}, {}, {{150, -10}}, {{150, -10}}};
+  for (bool nv12 : {false, true}) {
+    std::vector<Image8> frames, masks(seq.size());
+    for (std::size_t i = 0; i < seq.size(); ++i)
+      frames.push_back(scene_with(truth, parts, seq[i], static_cast<unsigned>(i + 1), false, &masks[i]));
+    const std::vector<Silhouette> r = same_as_whole(frames, nv12);
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      EXPECT_EQ(r[i].status, seq[i].empty() ? SegmentStatus::NoPerson : SegmentStatus::Person) << i;
+      if (!seq[i].empty()) {
+        EXPECT_GE(iou(r[i].mask, masks[i]), 0.95) << "frame " << i << " nv12 " << nv12;
+      }
+    }
+  }
+}
+
+TEST_F(SegmentTest, RegionSeesANewArrivalElsewhere) {
+  // A small "person" is tracked; then a larger person arrives far from it, standing in the frame
+  // or entering at its right border: the whole frame would choose the larger one (the tracked
+  // box's bonus does not outweigh ten times the area), so must the region.
+  const Rect tb = bbox(truth);
+  const int right = 640 - tb.x - tb.width / 2 - 10;  // the person half outside the right border
+  for (int dx : {170, right}) {
+    const std::vector<Image8> frames = {scene_with(truth, parts, {}, 1, true),
+                                        scene_with(truth, parts, {{dx, 0}}, 2, true)};
+    Image8 m;
+    scene_with(truth, parts, {{dx, 0}}, 2, false, &m);
+    for (bool nv12 : {false, true}) {
+      const std::vector<Silhouette> r = same_as_whole(frames, nv12);
+      ASSERT_EQ(r[0].status, SegmentStatus::Person);
+      EXPECT_LE(r[0].box.width, 30);
+      EXPECT_GE(iou(r[1].mask, m), 0.95) << "dx " << dx << " nv12 " << nv12;
+    }
+  }
+}
+
+TEST_F(SegmentTest, RegionAtTheFrameBorderAndOddSizes) {
+  // The person cut by the left, then the top border, moving along it; and the same at 639x479
+  // (odd block and cell counts).
+  const Rect tb = bbox(truth);
+  const int left = -(tb.x + tb.width / 3), up = -(tb.y + 10);
+  const std::vector<std::vector<Placed>> seq = {{{left, 0}}, {{left + 6, 0}}, {{left + 6, up}}, {{left + 30, up}}};
+  std::vector<Image8> frames;
+  for (std::size_t i = 0; i < seq.size(); ++i) frames.push_back(scene_with(truth, parts, seq[i], 7, false));
+  for (bool nv12 : {false, true})
+    for (const bool odd : {false, true}) {
+      const std::vector<Silhouette> r = same_as_whole(frames, nv12, odd ? 639 : 640, odd ? 479 : 480);
+      for (const Silhouette& s : r) {
+        EXPECT_EQ(s.status, SegmentStatus::Person);
+        EXPECT_EQ(s.box.x, 0);
+      }
+    }
+}

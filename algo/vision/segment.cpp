@@ -185,6 +185,24 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   coarse_.resize((ncy + 2) * (ncx + 2) + 2 * (ncy + 2) * ncx + 1);
   sy_.resize(ncx * ncy + 1), su_.resize(ncx * ncy + 1), sv_.resize(ncx * ncy + 1), sc_.resize(ncx * ncy + 1);
   for (int py = 0; py < 256; ++py) recip_[py] = (std::uint64_t{1} << 32) / static_cast<std::uint64_t>(std::max(py - 16, 4)) + 1;
+  // The watch: the cells estimate_screen() samples (the same loop), as runs per cell row.
+  for (int by = 0; by < ch_; by += 2) {
+    const bool edge_row = by < 4 || by >= ch_ - 4;
+    for (int bx = 0; bx < cw_;) {
+      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
+      if (edge || by % 8 == 0) {
+        const std::int32_t cx = bx / 2, cy = by / 2;
+        WatchRun* last = watch_.empty() || watch_.back().y != cy ? nullptr : &watch_.back();
+        if (last && last->x1 == last->x0 && cx - last->x1 <= 4)  // a second cell sets the step
+          last->step = cx - last->x1;
+        if (last && cx - last->x1 == last->step)
+          last->x1 = cx;
+        else
+          watch_.push_back(WatchRun{cy, cx, cx, 1});
+      }
+      bx += edge ? 2 : 8;
+    }
+  }
   hist_.resize(kHistBins * kHistBins);
   samples_.resize(3 * blocks);
   y_max_.resize(blocks);
@@ -381,41 +399,106 @@ void Segmenter::block_span(const FrameView& f, int by, int bx0, int bx1, int ste
   }
 }
 
-// The coarse sample of every cell (block (2 cx, 2 cy)) into sy_, su_, sv_ (contiguous, so that
-// making and classifying them vectorises) and into the block planes.
-void Segmenter::coarse_samples(const FrameView& f) noexcept {
-  const int w = w_, h = h_, cw = cw_, ncx = (cw_ + 1) / 2, ncy = (ch_ + 1) / 2;
-  const int nfull = std::min(ncx, (w / 2 + 1) / 2);  // cells whose sample has two pixel columns
+// The spans of cells of region r, row by row, and with `watch` the watched cells outside it:
+// fn(cy, cx0, cx1, step) for cells cx0, cx0 + step, ... <= cx1.
+template <class Fn>
+void Segmenter::spans(const CellRect& r, bool watch, Fn&& fn) const noexcept {
+  const int ncy = (ch_ + 1) / 2;
+  const std::size_t nw = watch ? watch_.size() : 0;
+  std::size_t k = 0;
   for (int cy = 0; cy < ncy; ++cy) {
-    const int by = 2 * cy, y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
-    const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(by) * cw;
-    std::uint8_t* sy = sy_.data() + c0;
-    std::uint8_t* su = su_.data() + c0;
-    std::uint8_t* sv = sv_.data() + c0;
-    const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
-    const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+    const bool in = cy >= r.y0 && cy <= r.y1;
+    if (in) fn(cy, r.x0, r.x1, 1);
+    for (; k < nw && watch_[k].y == cy; ++k) {
+      const int a = watch_[k].x0, b = watch_[k].x1, st = watch_[k].step;
+      if (!in) {
+        fn(cy, a, b, st);
+        continue;
+      }
+      if (a < r.x0) fn(cy, a, a + (std::min(b, r.x0 - 1) - a) / st * st, st);
+      const int c = a + std::max(0, (r.x1 + 1 - a + st - 1) / st) * st;  // first cell right of r
+      if (c <= b) fn(cy, c, b, st);
+    }
+  }
+}
+
+namespace {
+constexpr int kChunk = 64;  // strided watch cells are gathered into contiguous chunks of this size
+}
+
+// The coarse sample of cells cx0, cx0 + step, ... <= cx1 of cell row cy (block (2 cx, 2 cy)) into
+// sy_, su_, sv_ (contiguous, so that making and classifying them vectorises) and into the block
+// planes. Step 1 (regions) or 4 (the watch).
+void Segmenter::sample_span(const FrameView& f, int cy, int cx0, int cx1, int step) noexcept {
+  const int w = w_, h = h_, cw = cw_, ncx = (cw_ + 1) / 2;
+  const int nfull = std::min(ncx, (w / 2 + 1) / 2);  // cells whose sample has two pixel columns
+  const int by = 2 * cy, y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
+  const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(by) * cw;
+  std::uint8_t* sy = sy_.data() + c0;
+  std::uint8_t* su = su_.data() + c0;
+  std::uint8_t* sv = sv_.data() + c0;
+  std::uint8_t* oy = by_.data() + row;
+  std::uint8_t* ou = bu_.data() + row;
+  std::uint8_t* ov = bv_.data() + row;
+  const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
+  const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
+  if (step == 4) {
+    for (int a = cx0; a <= cx1 && a < nfull;) {
+      const int n = std::min({kChunk, (cx1 - a) / 4 + 1, (nfull - 1 - a) / 4 + 1});
+      std::uint8_t ty[kChunk], tu[kChunk], tv[kChunk];
+      switch (f.format) {
+        case PixelFormat::BGR24: bgr_blocks<0, 8>(p0 + 12 * a, p1 + 12 * a, n, ty, tu, tv); break;
+        case PixelFormat::RGB24: bgr_blocks<2, 8>(p0 + 12 * a, p1 + 12 * a, n, ty, tu, tv); break;
+        case PixelFormat::NV12: {
+          const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1] + 4 * a;
+          yuv_blocks<2, 8>(p0 + 4 * a, p1 + 4 * a, u, u + 1, n, ty, tu, tv);
+          break;
+        }
+        default:
+          yuv_blocks<1, 8>(p0 + 4 * a, p1 + 4 * a, f.planes[1] + static_cast<std::size_t>(by) * f.strides[1] + 2 * a,
+                           f.planes[2] + static_cast<std::size_t>(by) * f.strides[2] + 2 * a, n, ty, tu, tv);
+          break;
+      }
+      for (int i = 0; i < n; ++i) {
+        const int cx = a + 4 * i;
+        sy[cx] = oy[2 * cx] = ty[i], su[cx] = ou[2 * cx] = tu[i], sv[cx] = ov[2 * cx] = tv[i];
+      }
+      a += 4 * n;
+    }
+    for (int cx = cx0 + (std::max(nfull - cx0, 0) + 3) / 4 * 4; cx <= cx1; cx += 4) sample_span(f, cy, cx, cx, 1);
+    return;
+  }
+  if (step != 1) {  // other steps (other frame sizes' watch): cell by cell
+    for (int cx = cx0; cx <= cx1; cx += step) sample_span(f, cy, cx, cx, 1);
+    return;
+  }
+  const int n = std::min(cx1 + 1, nfull) - cx0;
+  if (n > 0) {
+    const int a = cx0;
     switch (f.format) {
-      case PixelFormat::BGR24: bgr_blocks<0, 2>(p0, p1, nfull, sy, su, sv); break;
-      case PixelFormat::RGB24: bgr_blocks<2, 2>(p0, p1, nfull, sy, su, sv); break;
+      case PixelFormat::BGR24: bgr_blocks<0, 2>(p0 + 12 * a, p1 + 12 * a, n, sy + a, su + a, sv + a); break;
+      case PixelFormat::RGB24: bgr_blocks<2, 2>(p0 + 12 * a, p1 + 12 * a, n, sy + a, su + a, sv + a); break;
       case PixelFormat::NV12: {
-        const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
-        yuv_blocks<2, 2>(p0, p1, u, u + 1, nfull, sy, su, sv);
+        const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1] + 4 * a;
+        yuv_blocks<2, 2>(p0 + 4 * a, p1 + 4 * a, u, u + 1, n, sy + a, su + a, sv + a);
         break;
       }
       default:
-        yuv_blocks<1, 2>(p0, p1, f.planes[1] + static_cast<std::size_t>(by) * f.strides[1],
-                         f.planes[2] + static_cast<std::size_t>(by) * f.strides[2], nfull, sy, su, sv);
+        yuv_blocks<1, 2>(p0 + 4 * a, p1 + 4 * a, f.planes[1] + static_cast<std::size_t>(by) * f.strides[1] + 2 * a,
+                         f.planes[2] + static_cast<std::size_t>(by) * f.strides[2] + 2 * a, n, sy + a, su + a, sv + a);
         break;
     }
-    std::uint8_t* oy = by_.data() + row;
-    std::uint8_t* ou = bu_.data() + row;
-    std::uint8_t* ov = bv_.data() + row;
-    for (int cx = 0; cx < nfull; ++cx) oy[2 * cx] = sy[cx], ou[2 * cx] = su[cx], ov[2 * cx] = sv[cx];
-    for (int cx = nfull; cx < ncx; ++cx) {  // odd width: the last column's single pixels
-      block_span(f, by, 2 * cx, 2 * cx, 1);
-      sy[cx] = oy[2 * cx], su[cx] = ou[2 * cx], sv[cx] = ov[2 * cx];
-    }
   }
+  for (int cx = cx0; cx < cx0 + n; ++cx) oy[2 * cx] = sy[cx], ou[2 * cx] = su[cx], ov[2 * cx] = sv[cx];
+  for (int cx = std::max(cx0, nfull); cx <= cx1; ++cx) {  // odd width: the last column's single pixels
+    block_span(f, by, 2 * cx, 2 * cx, 1);
+    sy[cx] = oy[2 * cx], su[cx] = ou[2 * cx], sv[cx] = ov[2 * cx];
+  }
+}
+
+// The coarse samples of region r (and with `watch` of the watched cells outside it).
+void Segmenter::coarse_samples(const FrameView& f, const CellRect& r, bool watch) noexcept {
+  spans(r, watch, [&](int cy, int cx0, int cx1, int step) { sample_span(f, cy, cx0, cx1, step); });
 }
 
 // The screen: the dominant chroma cluster of a sample of blocks (every 2nd block in the four
@@ -609,87 +692,185 @@ void Segmenter::classify_span(int by, int bx0, int bx1, bool plate) noexcept {
   }
 }
 
-// The classes of the cells' samples into sc_ and tmp_ (block (2 cx, 2 cy)); counts for the
-// stale check.
-void Segmenter::classify_coarse(bool plate, long& key_bg, long& disagree) noexcept {
-  const int ncx = (cw_ + 1) / 2, ncy = (ch_ + 1) / 2;
+// The classes of the samples of cells cx0, cx0 + step, ... <= cx1 of cell row cy into sc_ and
+// tmp_ (block (2 cx, 2 cy)); counts for the stale check.
+void Segmenter::classify_coarse_span(int cy, int cx0, int cx1, int step, bool plate, long& key_bg,
+                                     long& disagree) noexcept {
+  const int ncx = (cw_ + 1) / 2;
+  const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(2 * cy) * cw_;
+  std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(2 * cy + 1) * stride_ + 1;
+  const std::uint8_t* ig = ignore_.data() + row;
   const KeyConsts kc{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_};
-  for (int cy = 0; cy < ncy; ++cy) {
-    const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(2 * cy) * cw_;
-    const std::uint8_t* sy = sy_.data() + c0;
-    const std::uint8_t* su = su_.data() + c0;
-    const std::uint8_t* sv = sv_.data() + c0;
-    std::uint8_t* c = sc_.data() + c0;
-    if (screen_.valid)
-      key_classes(kc, sy, su, sv, ncx, c);
-    else
-      std::memset(c, 1, ncx);
-    if (plate) plate_span(sy, su, sv, row, 0, 2, ncx, c, key_bg, disagree);
-    if (have_ignore_) {
-      const std::uint8_t* ig = ignore_.data() + row;
-      for (int cx = 0; cx < ncx; ++cx)
-        if (ig[2 * cx]) c[cx] = 0;
+  if (step != 1) {  // gathered into contiguous chunks
+    for (int a = cx0; a <= cx1;) {
+      const int n = std::min(kChunk, (cx1 - a) / step + 1);
+      std::uint8_t ty[kChunk], tu[kChunk], tv[kChunk], tc[kChunk];
+      for (int i = 0; i < n; ++i) {
+        const std::size_t j = c0 + a + step * i;
+        ty[i] = sy_[j], tu[i] = su_[j], tv[i] = sv_[j];
+      }
+      if (screen_.valid)
+        key_classes(kc, ty, tu, tv, n, tc);
+      else
+        std::memset(tc, 1, n);
+      if (plate) plate_span(ty, tu, tv, row, 2 * a, 2 * step, n, tc, key_bg, disagree);
+      for (int i = 0; i < n; ++i) {
+        const int cx = a + step * i;
+        const std::uint8_t c = have_ignore_ && ig[2 * cx] ? 0 : tc[i];
+        sc_[c0 + cx] = c, o[2 * cx] = c;
+      }
+      a += step * n;
     }
-    std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(2 * cy + 1) * stride_ + 1;
-    for (int cx = 0; cx < ncx; ++cx) o[2 * cx] = c[cx];
+    return;
+  }
+  const int n = cx1 - cx0 + 1;
+  const std::uint8_t* sy = sy_.data() + c0 + cx0;
+  const std::uint8_t* su = su_.data() + c0 + cx0;
+  const std::uint8_t* sv = sv_.data() + c0 + cx0;
+  std::uint8_t* c = sc_.data() + c0 + cx0;
+  if (screen_.valid)
+    key_classes(kc, sy, su, sv, n, c);
+  else
+    std::memset(c, 1, n);
+  if (plate) plate_span(sy, su, sv, row, 2 * cx0, 2, n, c, key_bg, disagree);
+  if (have_ignore_) {
+    for (int i = 0; i < n; ++i)
+      if (ig[2 * (cx0 + i)]) c[i] = 0;
+  }
+  for (int i = 0; i < n; ++i) o[2 * (cx0 + i)] = c[i];
+}
+
+// The classes of the cells' samples of region r (and the watched cells outside it).
+void Segmenter::classify_coarse(bool plate, long& key_bg, long& disagree, const CellRect& r, bool watch) noexcept {
+  spans(r, watch, [&](int cy, int cx0, int cx1, int step) {
+    classify_coarse_span(cy, cx0, cx1, step, plate, key_bg, disagree);
+  });
+}
+
+// The first region: the previous person's box (and the hint box) with a margin for motion;
+// the whole frame when there is none or it would be most of the frame.
+Segmenter::CellRect Segmenter::region() const noexcept {
+  const CellRect full = full_region();
+  if (!opt_.roi || last_box_.empty()) return full;
+  int x0 = last_box_.x, y0 = last_box_.y, x1 = last_box_.x + last_box_.width, y1 = last_box_.y + last_box_.height;
+  if (!hint_.empty())
+    x0 = std::min(x0, hint_.x), y0 = std::min(y0, hint_.y), x1 = std::max(x1, hint_.x + hint_.width),
+    y1 = std::max(y1, hint_.y + hint_.height);
+  const int m = 24 + std::max(x1 - x0, y1 - y0) / 16;
+  const CellRect r{std::clamp((x0 - m) / 4, 0, full.x1), std::clamp((y0 - m) / 4, 0, full.y1),
+                   std::clamp((x1 + m) / 4, 0, full.x1), std::clamp((y1 + m) / 4, 0, full.y1)};
+  const long area = static_cast<long>(r.x1 - r.x0 + 1) * (r.y1 - r.y0 + 1);
+  return area * 10 > 7L * (full.x1 + 1) * (full.y1 + 1) ? full : r;
+}
+
+// Region r grown over every watched cell outside it that is sure person (a new arrival, a second
+// person, the person outside the margin), with the watch's spacing around it. Uncertain cells
+// alone (shadows, folds, the screen's dark edges) join the person only next to it, which the
+// region's edge check (edge_hits()) sees.
+Segmenter::CellRect Segmenter::watch_hits(const CellRect& r) const noexcept {
+  const CellRect full = full_region();
+  const int ncx = full.x1 + 1;
+  CellRect g = r;
+  for (const WatchRun& k : watch_)
+    for (int cx = k.x0; cx <= k.x1; cx += k.step) {
+      if (k.y >= r.y0 && k.y <= r.y1 && cx >= r.x0 && cx <= r.x1) continue;
+      if (sc_[static_cast<std::size_t>(k.y) * ncx + cx] != 2) continue;
+      g.x0 = std::min(g.x0, std::max(cx - 4, 0)), g.x1 = std::max(g.x1, std::min(cx + 4, full.x1));
+      g.y0 = std::min(g.y0, std::max(k.y - 4, 0)), g.y1 = std::max(g.y1, std::min(k.y + 4, full.y1));
+    }
+  return g;
+}
+
+// Region r grown on every side (not the frame's border) that a component of the nr runs reaches
+// within a cell: the component may go on outside it.
+Segmenter::CellRect Segmenter::edge_hits(const CellRect& r, std::int32_t nr) const noexcept {
+  const CellRect full = full_region();
+  const int bx0 = 2 * r.x0, by0 = 2 * r.y0, bx1 = std::min(2 * r.x1 + 1, cw_ - 1), by1 = std::min(2 * r.y1 + 1, ch_ - 1);
+  bool left = false, right = false, top = false, bottom = false;
+  for (std::int32_t k = 0; k < nr; ++k) {
+    const Run& q = runs_[k];
+    left |= q.x0 <= bx0 + 1, right |= q.x1 >= bx1 - 1, top |= q.y <= by0 + 1, bottom |= q.y >= by1 - 1;
+  }
+  constexpr int kGrow = 16;  // cells (64 pixels)
+  CellRect g = r;
+  if (left && r.x0 > 0) g.x0 = std::max(r.x0 - kGrow, 0);
+  if (right && r.x1 < full.x1) g.x1 = std::min(r.x1 + kGrow, full.x1);
+  if (top && r.y0 > 0) g.y0 = std::max(r.y0 - kGrow, 0);
+  if (bottom && r.y1 < full.y1) g.y1 = std::min(r.y1 + kGrow, full.y1);
+  return g;
+}
+
+// The coarse samples and classes of the cells of g (which contains r) outside r.
+void Segmenter::extend(const FrameView& f, const CellRect& r, const CellRect& g, bool plate) noexcept {
+  long unused = 0;
+  auto span = [&](int cy, int cx0, int cx1) {
+    if (cx0 > cx1) return;
+    sample_span(f, cy, cx0, cx1, 1);
+    classify_coarse_span(cy, cx0, cx1, 1, plate, unused, unused);
+  };
+  for (int cy = g.y0; cy <= g.y1; ++cy) {
+    if (cy < r.y0 || cy > r.y1) {
+      span(cy, g.x0, g.x1);
+    } else {
+      span(cy, g.x0, r.x0 - 1);
+      span(cy, r.x1 + 1, g.x1);
+    }
   }
 }
 
-// Classes of all blocks into tmp_ (rows 1..ch, columns 1..cw) with a replicated border ring,
-// coarse to fine: first one block per 2x2 of blocks (a 4x4-pixel cell: the even blocks of the
-// even block rows, which block_span() has made and the screen model was estimated from); a
-// cell that is sure background or sure person with all eight neighbouring cells the same is
-// filled with that class; only the others (the person's edge, uncertain regions) get all of
-// their blocks made and classified.
-void Segmenter::classify_blocks(const FrameView& f) noexcept {
+// Classes of the blocks of region r into tmp_ with a border ring (replicated at the frame's
+// border, background elsewhere: the region's margin is), coarse to fine: the cells' sample
+// blocks (classify_coarse(), block (2 cx, 2 cy)) first; a cell that is sure background or sure
+// person with all eight neighbouring cells the same is filled with that class; only the others
+// (the person's edge, uncertain regions) get all of their blocks made and classified.
+void Segmenter::classify_blocks(const FrameView& f, const CellRect& r, bool plate) noexcept {
   const int cw = cw_, ch = ch_, s = stride_;
   const int ncx = (cw + 1) / 2, ncy = (ch + 1) / 2;
-  bool plate = plate_ && plate_state_ == PlateState::InUse;
-  long key_bg = 0, disagree = 0, unused = 0;
-  classify_coarse(plate, key_bg, disagree);
-  // Stale plate: much of what the key sees as screen, the plate says is not (the camera
-  // moved, the lights changed). Reported; this frame is classified again without it.
-  if (plate && key_bg > 16 && disagree * 5 > key_bg) {
-    plate_state_ = PlateState::Stale;
-    plate = false;
-    classify_coarse(false, unused, unused);
-  }
+  const int rw = r.x1 - r.x0 + 1, rh = r.y1 - r.y0 + 1;
   // Uniform cells: the 3x3 minimum and maximum of the coarse classes agree (and are not 1),
-  // on a copy of the coarse grid with a replicated border ring, rows then columns.
+  // on a copy of the coarse grid with a border ring, rows then columns.
   std::uint8_t* g = tmp_.data();
-  const int ps = ncx + 2;
-  std::uint8_t* cg = coarse_.data();  // (ncy + 2) x ps
-  for (int cy = 0; cy < ncy; ++cy) {
+  const int ps = rw + 2;
+  std::uint8_t* cg = coarse_.data();  // (rh + 2) x ps
+  for (int cy = r.y0; cy <= r.y1; ++cy) {
     const std::uint8_t* src = g + static_cast<std::size_t>(2 * cy + 1) * s + 1;
-    std::uint8_t* d = cg + static_cast<std::size_t>(cy + 1) * ps + 1;
-    for (int cx = 0; cx < ncx; ++cx) d[cx] = src[2 * cx];
-    d[-1] = d[0], d[ncx] = d[ncx - 1];
+    std::uint8_t* d = cg + static_cast<std::size_t>(cy - r.y0 + 1) * ps + 1;
+    for (int i = 0; i < rw; ++i) d[i] = src[2 * (r.x0 + i)];
+    d[-1] = r.x0 == 0 ? d[0] : 0;
+    d[rw] = r.x1 == ncx - 1 ? d[rw - 1] : 0;
   }
-  std::memcpy(cg, cg + ps, ps);
-  std::memcpy(cg + static_cast<std::size_t>(ncy + 1) * ps, cg + static_cast<std::size_t>(ncy) * ps, ps);
-  std::uint8_t* hmin = coarse_.data() + static_cast<std::size_t>(ncy + 2) * ps;  // (ncy + 2) x ncx
-  std::uint8_t* hmax = hmin + static_cast<std::size_t>(ncy + 2) * ncx;
-  for (int cy = 0; cy < ncy + 2; ++cy) {
-    const std::uint8_t* r = cg + static_cast<std::size_t>(cy) * ps;
-    std::uint8_t* lo = hmin + static_cast<std::size_t>(cy) * ncx;
-    std::uint8_t* hi = hmax + static_cast<std::size_t>(cy) * ncx;
-    for (int cx = 0; cx < ncx; ++cx) {
-      lo[cx] = std::min(std::min(r[cx], r[cx + 1]), r[cx + 2]);
-      hi[cx] = std::max(std::max(r[cx], r[cx + 1]), r[cx + 2]);
+  if (r.y0 == 0)
+    std::memcpy(cg, cg + ps, ps);
+  else
+    std::memset(cg, 0, ps);
+  if (r.y1 == ncy - 1)
+    std::memcpy(cg + static_cast<std::size_t>(rh + 1) * ps, cg + static_cast<std::size_t>(rh) * ps, ps);
+  else
+    std::memset(cg + static_cast<std::size_t>(rh + 1) * ps, 0, ps);
+  std::uint8_t* hmin = coarse_.data() + static_cast<std::size_t>(rh + 2) * ps;  // (rh + 2) x rw
+  std::uint8_t* hmax = hmin + static_cast<std::size_t>(rh + 2) * rw;
+  for (int cy = 0; cy < rh + 2; ++cy) {
+    const std::uint8_t* q = cg + static_cast<std::size_t>(cy) * ps;
+    std::uint8_t* lo = hmin + static_cast<std::size_t>(cy) * rw;
+    std::uint8_t* hi = hmax + static_cast<std::size_t>(cy) * rw;
+    for (int i = 0; i < rw; ++i) {
+      lo[i] = std::min(std::min(q[i], q[i + 1]), q[i + 2]);
+      hi[i] = std::max(std::max(q[i], q[i + 1]), q[i + 2]);
     }
   }
   std::uint8_t* uni = cell_.data();  // 0: refine; else class + 1
-  for (int cy = 0; cy < ncy; ++cy) {
-    const std::uint8_t* l0 = hmin + static_cast<std::size_t>(cy) * ncx;
-    const std::uint8_t* h0 = hmax + static_cast<std::size_t>(cy) * ncx;
-    std::uint8_t* u = uni + static_cast<std::size_t>(cy) * ncx;
-    for (int cx = 0; cx < ncx; ++cx) {
-      const int lo = std::min(std::min(l0[cx], l0[cx + ncx]), l0[cx + 2 * ncx]);
-      const int hi = std::max(std::max(h0[cx], h0[cx + ncx]), h0[cx + 2 * ncx]);
-      u[cx] = static_cast<std::uint8_t>(lo == hi && lo != 1 ? lo + 1 : 0);
+  for (int cy = 0; cy < rh; ++cy) {
+    const std::uint8_t* l0 = hmin + static_cast<std::size_t>(cy) * rw;
+    const std::uint8_t* h0 = hmax + static_cast<std::size_t>(cy) * rw;
+    std::uint8_t* u = uni + static_cast<std::size_t>(r.y0 + cy) * ncx + r.x0;
+    for (int i = 0; i < rw; ++i) {
+      const int lo = std::min(std::min(l0[i], l0[i + rw]), l0[i + 2 * rw]);
+      const int hi = std::max(std::max(h0[i], h0[i + rw]), h0[i + 2 * rw]);
+      u[i] = static_cast<std::uint8_t>(lo == hi && lo != 1 ? lo + 1 : 0);
     }
   }
-  for (int cy = 0; cy < ncy; ++cy) {
+  const int bx0 = 2 * r.x0, bx1 = std::min(2 * r.x1 + 1, cw - 1);
+  for (int cy = r.y0; cy <= r.y1; ++cy) {
     const std::uint8_t* ur = uni + static_cast<std::size_t>(cy) * ncx;
     const int by0 = 2 * cy, by1 = std::min(by0 + 1, ch - 1);
     // Every cell's class into both of its block rows (the uniform ones keep it; pixel_class()
@@ -697,21 +878,21 @@ void Segmenter::classify_blocks(const FrameView& f) noexcept {
     // width the last cell writes one block into the border ring, which is set again below.
     std::uint8_t* o0 = g + static_cast<std::size_t>(by0 + 1) * s + 1;
     std::uint8_t* o1 = g + static_cast<std::size_t>(by1 + 1) * s + 1;
-    for (int cx = 0; cx < ncx; ++cx) {
+    for (int cx = r.x0; cx <= r.x1; ++cx) {
       const std::uint8_t c = static_cast<std::uint8_t>(ur[cx] ? ur[cx] - 1 : 0);
       o0[2 * cx] = o0[2 * cx + 1] = c;
     }
-    if (by1 != by0) std::memcpy(o1, o0, static_cast<std::size_t>(2 * ncx));
-    for (int cx = 0; cx < ncx;) {
-      while (cx + 8 <= ncx && has_no_zero(load8(ur + cx))) cx += 8;
-      while (cx < ncx && ur[cx]) ++cx;
-      if (cx >= ncx) break;
+    if (by1 != by0) std::memcpy(o1 + bx0, o0 + bx0, static_cast<std::size_t>(2 * rw));
+    for (int cx = r.x0; cx <= r.x1;) {
+      while (cx + 8 <= r.x1 + 1 && has_no_zero(load8(ur + cx))) cx += 8;
+      while (cx <= r.x1 && ur[cx]) ++cx;
+      if (cx > r.x1) break;
       int cx1 = cx;
-      while (cx1 + 1 < ncx && !ur[cx1 + 1]) ++cx1;
-      const int bx0 = 2 * cx, bx1 = std::min(2 * cx1 + 1, cw - 1);
+      while (cx1 + 1 <= r.x1 && !ur[cx1 + 1]) ++cx1;
+      const int sx0 = 2 * cx, sx1 = std::min(2 * cx1 + 1, cw - 1);
       for (int by = by0; by <= by1; ++by) {
-        block_span(f, by, bx0, bx1, 1);
-        classify_span(by, bx0, bx1, plate);
+        block_span(f, by, sx0, sx1, 1);
+        classify_span(by, sx0, sx1, plate);
       }
       cx = cx1 + 1;
     }
@@ -719,30 +900,41 @@ void Segmenter::classify_blocks(const FrameView& f) noexcept {
       for (int by = by0; by <= by1; ++by) {
         std::uint8_t* o = g + static_cast<std::size_t>(by + 1) * s + 1;
         const std::uint8_t* ig = ignore_.data() + static_cast<std::size_t>(by) * cw;
-        for (int bx = 0; bx < cw; ++bx) o[bx] = ig[bx] ? 0 : o[bx];
+        for (int bx = bx0; bx <= bx1; ++bx) o[bx] = ig[bx] ? 0 : o[bx];
       }
     }
   }
-  for (int y = 1; y <= ch; ++y) {
-    std::uint8_t* r = g + static_cast<std::size_t>(y) * s;
-    r[0] = r[1];
-    r[cw + 1] = r[cw];
-    std::memset(r + cw + 2, 0, s - cw - 2);
+  const int by0 = 2 * r.y0, by1 = std::min(2 * r.y1 + 1, ch - 1);
+  for (int y = by0 + 1; y <= by1 + 1; ++y) {
+    std::uint8_t* q = g + static_cast<std::size_t>(y) * s;
+    q[bx0] = bx0 == 0 ? q[1] : 0;
+    q[bx1 + 2] = bx1 == cw - 1 ? q[cw] : 0;
+    if (bx1 == cw - 1) std::memset(q + cw + 2, 0, s - cw - 2);
   }
-  std::memcpy(g, g + s, s);
-  std::memcpy(g + static_cast<std::size_t>(ch + 1) * s, g + static_cast<std::size_t>(ch) * s, s);
+  const std::size_t n = static_cast<std::size_t>(bx1 - bx0 + 3);
+  std::uint8_t* top = g + static_cast<std::size_t>(by0) * s + bx0;
+  std::uint8_t* bottom = g + static_cast<std::size_t>(by1 + 2) * s + bx0;
+  if (by0 == 0)
+    std::memcpy(top, top + s, n);
+  else
+    std::memset(top, 0, n);
+  if (by1 == ch - 1)
+    std::memcpy(bottom, bottom - s, n);
+  else
+    std::memset(bottom, 0, n);
 }
 
 // 3x3 sum >= threshold from `in` into 0/1 `out`, eight cells per step (per-byte sums <= 18).
-void Segmenter::majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept {
+void Segmenter::majority(const std::uint8_t* in, std::uint8_t* out, int x0, int y0, int x1, int y1,
+                         int threshold) noexcept {
   const int s = stride_;
   const std::uint64_t add = kOnes * static_cast<std::uint64_t>(128 - threshold);
-  for (int y = 1; y <= gh; ++y) {
+  for (int y = y0 + 1; y <= y1; ++y) {
     const std::uint8_t* a = in + static_cast<std::size_t>(y - 1) * s;
     const std::uint8_t* b = a + s;
     const std::uint8_t* c = b + s;
     std::uint8_t* o = out + static_cast<std::size_t>(y) * s + 1;
-    for (int x = 0; x < gw; x += 8) {
+    for (int x = x0; x < x1; x += 8) {
       const std::uint64_t sum = load8(a + x) + load8(a + x + 1) + load8(a + x + 2) + load8(b + x) +
                                 load8(b + x + 1) + load8(b + x + 2) + load8(c + x) +
                                 load8(c + x + 1) + load8(c + x + 2);
@@ -753,15 +945,15 @@ void Segmenter::majority(const std::uint8_t* in, std::uint8_t* out, int gw, int 
 
 // Foreground runs of a 0/1 grid, united with overlapping (8-connected) runs of the previous
 // row; then the root, area and box of every component.
-std::int32_t Segmenter::label(const std::uint8_t* grid, int gw, int gh) noexcept {
+std::int32_t Segmenter::label(const std::uint8_t* grid, int gx0, int gy0, int gw, int gh) noexcept {
   const int s = stride_;
   Run* runs = runs_.data();
   std::int32_t* parent = parent_.data();
   std::int32_t nr = 0, prev_begin = 0, prev_end = 0;
-  for (int y = 0; y < gh; ++y) {
+  for (int y = gy0; y < gh; ++y) {
     const std::uint8_t* r = grid + static_cast<std::size_t>(y + 1) * s + 1;
     const std::int32_t cur_begin = nr;
-    int x = 0;
+    int x = gx0;
     while (x < gw) {
       while (x + 8 <= gw && load8(r + x) == 0) x += 8;
       while (x < gw && !r[x]) ++x;
@@ -1087,8 +1279,8 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
 
   if (opt_.legacy) {
     legacy_key(f, opt_.denoise ? tmp_.data() : fg_.data());
-    if (opt_.denoise) majority(tmp_.data(), fg_.data(), w_, h_, 5);
-    const std::int32_t nr = label(fg_.data(), w_, h_);
+    if (opt_.denoise) majority(tmp_.data(), fg_.data(), 0, 0, w_, h_, 5);
+    const std::int32_t nr = label(fg_.data(), 0, 0, w_, h_);
     if (nr == 0) return false;
     const std::int32_t best = choose(nr, 1);
     if (area_[best] < opt_.min_person_pixels || area_[best] <= 0) return false;
@@ -1113,7 +1305,9 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     return true;
   }
 
-  coarse_samples(f);
+  CellRect roi = region();
+  const bool watch = !(roi == full_region());
+  coarse_samples(f, roi, watch);
   estimate_screen();
   if (plate_state_ == PlateState::Stale) plate_state_ = PlateState::InUse;  // re-checked per frame
   if (plate_ && plate_state_ == PlateState::InUse) {
@@ -1136,12 +1330,35 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     last_box_ = {};
     return false;
   }
-  classify_blocks(f);
-  if (opt_.denoise)
-    majority(tmp_.data(), fg_.data(), cw_, ch_, 9);
-  else
-    for (std::size_t i = 0; i < fg_.size(); ++i) fg_[i] = tmp_[i] != 0;
-  const std::int32_t nr = label(fg_.data(), cw_, ch_);
+  bool plate = plate_used;
+  long key_bg = 0, disagree = 0, unused = 0;
+  classify_coarse(plate, key_bg, disagree, roi, watch);
+  // Stale plate: much of what the key sees as screen, the plate says is not (the camera
+  // moved, the lights changed). Reported; this frame is classified again without it.
+  if (plate && key_bg > 16 && disagree * 5 > key_bg) {
+    plate_state_ = PlateState::Stale;
+    plate = false;
+    classify_coarse(false, unused, unused, roi, watch);
+  }
+  if (watch) {
+    const CellRect g = watch_hits(roi);
+    if (!(g == roi)) extend(f, roi, g, plate), roi = g;
+  }
+  std::int32_t nr = 0;
+  for (int pass = 0;; ++pass) {
+    classify_blocks(f, roi, plate);
+    const int bx0 = 2 * roi.x0, by0 = 2 * roi.y0, bx1 = std::min(2 * roi.x1 + 2, cw_), by1 = std::min(2 * roi.y1 + 2, ch_);
+    if (opt_.denoise)
+      majority(tmp_.data(), fg_.data(), bx0, by0, bx1, by1, 9);
+    else
+      for (std::size_t i = 0; i < fg_.size(); ++i) fg_[i] = tmp_[i] != 0;
+    nr = label(fg_.data(), bx0, by0, bx1, by1);
+    if (roi == full_region()) break;
+    const CellRect g = pass < 3 ? edge_hits(roi, nr) : full_region();
+    if (g == roi) break;
+    extend(f, roi, g, plate);
+    roi = g;
+  }
   const int min_blocks = std::max(1, opt_.min_person_pixels / 4);
   std::int32_t best = nr ? choose(nr, 2) : -1;
   if (best < 0 || area_[best] < min_blocks / 2) {

@@ -36,6 +36,10 @@ struct SegmentOptions {
   int min_person_pixels = 400;  // smaller components are noise; none left -> no person
   int max_hole_pixels = 600;    // background islands inside the person up to this are filled
   bool denoise = true;          // 3x3 majority (sure = 1, uncertain = 1/2) before labelling
+  // Only the region around the previous frame's person (and the hint box) is classified, with a
+  // sparse watch of the rest (the screen model's samples): the region grows over anything the
+  // watch sees that is not screen and over components that reach its edge. Off: every frame whole.
+  bool roi = true;
 };
 
 enum class SegmentStatus : std::uint8_t {
@@ -93,17 +97,31 @@ class Segmenter {
   struct Box {
     std::int32_t x0, y0, x1, y1;
   };
+  struct CellRect {  // inclusive range of 4x4-pixel cells
+    int x0, y0, x1, y1;
+    bool operator==(const CellRect&) const = default;
+  };
+  CellRect full_region() const noexcept { return {0, 0, (cw_ + 1) / 2 - 1, (ch_ + 1) / 2 - 1}; }
+  CellRect region() const noexcept;
+  CellRect watch_hits(const CellRect& r) const noexcept;
+  CellRect edge_hits(const CellRect& r, std::int32_t nr) const noexcept;
+  void extend(const FrameView& f, const CellRect& r, const CellRect& g, bool plate) noexcept;
+  template <class Fn>
+  void spans(const CellRect& r, bool watch, Fn&& fn) const noexcept;
+  void sample_span(const FrameView& f, int cy, int cx0, int cx1, int step) noexcept;
+  void classify_coarse_span(int cy, int cx0, int cx1, int step, bool plate, long& key_bg, long& disagree) noexcept;
   void legacy_key(const FrameView& frame, std::uint8_t* key) noexcept;
   void block_span(const FrameView& frame, int by, int bx0, int bx1, int step) noexcept;
-  void coarse_samples(const FrameView& frame) noexcept;
-  void classify_coarse(bool plate, long& key_bg, long& disagree) noexcept;
+  void coarse_samples(const FrameView& frame, const CellRect& r, bool watch) noexcept;
+  void classify_coarse(bool plate, long& key_bg, long& disagree, const CellRect& r, bool watch) noexcept;
   void plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row, int bx0,
                   int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept;
   void estimate_screen() noexcept;
   void classify_span(int by, int bx0, int bx1, bool plate) noexcept;
-  void classify_blocks(const FrameView& frame) noexcept;
-  void majority(const std::uint8_t* in, std::uint8_t* out, int gw, int gh, int threshold) noexcept;
-  std::int32_t label(const std::uint8_t* grid, int gw, int gh) noexcept;
+  void classify_blocks(const FrameView& frame, const CellRect& r, bool plate) noexcept;
+  // Over cells or blocks [x0, x1) x [y0, y1) of a bordered grid.
+  void majority(const std::uint8_t* in, std::uint8_t* out, int x0, int y0, int x1, int y1, int threshold) noexcept;
+  std::int32_t label(const std::uint8_t* grid, int x0, int y0, int x1, int y1) noexcept;
   std::int32_t choose(std::int32_t nr, int scale) noexcept;
   std::int32_t keep(std::int32_t nr, std::int32_t best, Box& box) noexcept;
   std::int32_t holes(std::int32_t nk, const Box& box, int max_hole) noexcept;
@@ -135,6 +153,10 @@ class Segmenter {
   std::vector<std::uint8_t> cell_;          // per 2x2 blocks: uniform class + 1, 0 = refine
   std::vector<std::uint8_t> coarse_;        // the cells' classes (bordered), 3x3 min and max
   std::vector<std::uint8_t> sy_, su_, sv_, sc_;  // per cell: its sample block's planes and class
+  struct WatchRun {
+    std::int32_t y, x0, x1, step;  // cells x0, x0 + step, ... <= x1 of cell row y
+  };
+  std::vector<WatchRun> watch_;  // cells (row order) sampled outside the region: estimate_screen()'s
   std::uint64_t recip_[256] = {};           // plate: 2^32 / max(py - 16, 4) + 1 (exact division)
   // The planes of block (bx, by): its own, or its cell's sample when the cell was uniform.
   std::size_t plane_index(int bx, int by) const noexcept {
