@@ -1199,6 +1199,12 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     const int y0 = 2 * by, y1 = std::min(y0 + 1, h - 1);
     for (int bx = bx0; bx <= bx1; ++bx) {
       const int c = bx + 1;
+      // Eight blocks at once where none of them nor a neighbour is kept (columns c - 1 .. c + 8).
+      if (bx + 7 <= bx1 && (load8(r0 + c - 1) | load8(r0 + c + 1) | load8(r1 + c - 1) | load8(r1 + c + 1) |
+                            load8(r2 + c - 1) | load8(r2 + c + 1)) == 0) {
+        bx += 7;
+        continue;
+      }
       const int self = r1[c];
       const int n = r0[c - 1] + r0[c] + r0[c + 1] + r1[c - 1] + r1[c + 1] + r2[c - 1] + r2[c] + r2[c + 1];
       if (!self && n == 0) continue;
