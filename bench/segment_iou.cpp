@@ -2,13 +2,16 @@
 // (legacy) against the new one, BGR and NV12, without and with a clean plate, in one table.
 //
 //   ./build/bench/segment_iou [--frames DIR CONDITION]   (writes that condition's frames as PNG)
+//   ./build/bench/segment_iou --list CONDITION   (also prints every frame's IoU of that condition)
+//   ./build/bench/segment_iou --only C1,C2   (only these conditions: for quick looks)
 //   ./build/bench/segment_iou --digest   (also prints an FNV-1a digest of every mask of every
 //                                         column: a speed change must leave it unchanged)
 //
 // Threshold choices were made on the "tune" rows only (seed 1; T-pose, walk, arm raise; the
 // standard build). The "held" rows were never looked at while choosing: other conditions (a
 // blue screen, everything at once), other motions (reach, squat, wave, turn), another seed and
-// two other body builds (10% taller, 10% shorter).
+// two other body builds (10% taller, 10% shorter), and later: a steep gradient, a screen with
+// its left half dim, other clothing (grey-green shirt and khaki trousers, black) and skin tones.
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -56,11 +59,27 @@ std::vector<Condition> conditions() {
   add("bluish_screen", false, [](SceneOptions& s) { s.screen_bgr[0] = 120, s.screen_bgr[1] = 150, s.screen_bgr[2] = 45; });
   add("white_balance_shift", false, [](SceneOptions& s) { s.wb_bgr[0] = 1.15, s.wb_bgr[2] = 0.85; });
   add("motion_blur_12px", false, [](SceneOptions& s) { s.motion_blur = 12; });
+  // A screen whose lower half is lit at a third (its own lights; a fault found last session).
+  add("half_lit_screen", false, [](SceneOptions& s) { s.half_light = 1.0 / 3; });
   add("blue_screen", true, [](SceneOptions& s) { s.screen_bgr[0] = 190, s.screen_bgr[1] = 90, s.screen_bgr[2] = 35; });
   add("everything_dark", true, [](SceneOptions& s) {
     s.screen_gain = 0.5, s.light_clothes = true, s.spill = 0.35, s.shadow = 0.5, s.wrinkles = 0.3, s.markers = true;
     s.wb_bgr[0] = 0.9, s.wb_bgr[2] = 1.1, s.motion_blur = 6, s.gradient = 0.5, s.noise_sigma = 6;
   }, true);
+  // Uneven lighting, clothing and skin never tuned on.
+  add("steep_gradient", true, [](SceneOptions& s) { s.gradient = 1.0; });
+  add("left_half_dim_screen", true, [](SceneOptions& s) { s.half_light = 0.45, s.half_left = true, s.shadow = 0.5; });
+  add("grey_green_shirt_khaki", true, [](SceneOptions& s) {
+    s.shirt_bgr[0] = 110, s.shirt_bgr[1] = 140, s.shirt_bgr[2] = 110;
+    s.trousers_bgr[0] = 90, s.trousers_bgr[1] = 140, s.trousers_bgr[2] = 130, s.spill = 0.15;
+  });
+  add("dark_skin_light_clothes", true, [](SceneOptions& s) {
+    s.skin_bgr[0] = 45, s.skin_bgr[1] = 65, s.skin_bgr[2] = 105, s.light_clothes = true, s.spill = 0.3;
+  });
+  add("light_skin_black_clothes", true, [](SceneOptions& s) {
+    s.skin_bgr[0] = 175, s.skin_bgr[1] = 195, s.skin_bgr[2] = 240, s.spill = 0.15;
+    s.shirt_bgr[0] = s.shirt_bgr[1] = s.shirt_bgr[2] = 30, s.trousers_bgr[0] = 35, s.trousers_bgr[1] = s.trousers_bgr[2] = 30;
+  });
   return c;
 }
 
@@ -106,15 +125,19 @@ const char* kColumnNames[kColumns] = {"old BGR", "new BGR", "new NV12", "new+pla
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string dump_dir, dump_cond;
+  std::string dump_dir, dump_cond, list_cond, only;
   bool digest = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--frames") == 0 && i + 2 < argc) {
       dump_dir = argv[++i], dump_cond = argv[++i];
     } else if (std::strcmp(argv[i], "--digest") == 0) {
       digest = true;
+    } else if (std::strcmp(argv[i], "--list") == 0 && i + 1 < argc) {
+      list_cond = argv[++i];
+    } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
+      only = std::string(",") + argv[++i] + ",";
     } else {
-      std::fprintf(stderr, "usage: segment_iou [--frames DIR CONDITION] [--digest]\n");
+      std::fprintf(stderr, "usage: segment_iou [--frames DIR CONDITION] [--list CONDITION] [--only C1,C2,...] [--digest]\n");
       return 2;
     }
   }
@@ -149,6 +172,7 @@ int main(int argc, char** argv) {
   };
   for (const Condition& cond : conds) {
     if (!dump_dir.empty() && dump_cond != cond.name) continue;
+    if (!only.empty() && only.find(std::string(",") + cond.name + ",") == std::string::npos) continue;
     SceneOptions so = cond.scene;
     if (cond.prop) so.prop = chair;
     // The plate: four frames of the empty scene (another noise seed each), at the plate's
@@ -210,6 +234,11 @@ int main(int argc, char** argv) {
         cv::imwrite(dump_dir + name, o);
       }
 #endif
+      if (list_cond == cond.name) {
+        std::printf("  frame %3zu %-4s build %.1f", pi, p.held ? "held" : "tune", p.build);
+        for (int c = 0; c < kColumns; ++c) std::printf(" %7.3f", r[c]);
+        std::printf("\n");
+      }
       for (int c = 0; c < kColumns; ++c) {
         (p.held ? held : tune)[c].v.push_back(r[c]);
         const bool clean = std::strncmp(cond.name, "clean", 5) == 0;

@@ -24,10 +24,12 @@ struct Bgr {
 // Albedo per renderer part id (the order of the Part enum in render.cpp: head, neck, torso,
 // pelvis, upper arm L, forearm L, hand L, upper arm R, forearm R, hand R, thigh L, shin L,
 // foot L, thigh R, shin R, foot R, other).
-Bgr albedo(int part, bool light) {
-  const Bgr skin{125, 155, 225}, shirt = light ? Bgr{222, 224, 220} : Bgr{70, 55, 175},
-            sleeve = light ? Bgr{215, 217, 214} : Bgr{60, 50, 160},
-            trousers = light ? Bgr{150, 152, 150} : Bgr{150, 50, 90}, shoes{50, 30, 100},
+Bgr albedo(int part, const SceneOptions& o) {
+  const bool light = o.light_clothes;
+  auto pick = [](const double* c, Bgr d) { return c[0] < 0 ? d : Bgr{c[0], c[1], c[2]}; };
+  const Bgr skin = pick(o.skin_bgr, {125, 155, 225}), shirt = pick(o.shirt_bgr, light ? Bgr{222, 224, 220} : Bgr{70, 55, 175}),
+            sleeve = pick(o.shirt_bgr, light ? Bgr{215, 217, 214} : Bgr{60, 50, 160}),
+            trousers = pick(o.trousers_bgr, light ? Bgr{150, 152, 150} : Bgr{150, 50, 90}), shoes{50, 30, 100},
             other{120, 110, 125};
   switch (part) {
     case 0: case 1: case 6: case 9: return skin;
@@ -150,7 +152,7 @@ void compose_scene(const Image8& mask, const Image8* parts, const SceneOptions& 
         if (person) {
           const std::size_t i = static_cast<std::size_t>(y) * w + mx;
           const int part = use_parts && (*parts).row(y)[mx] ? (*parts).row(y)[mx] - 1 : 2;
-          const Bgr a = albedo(part, opt.light_clothes);
+          const Bgr a = albedo(part, opt);
           const double s = std::min(0.6, opt.spill * (dist[i] <= 4 ? 2.0 : 1.0));
           c = {a.b * ((1 - s) + s * tint.b), a.g * ((1 - s) + s * tint.g), a.r * ((1 - s) + s * tint.r)};
           cover[static_cast<std::size_t>(y) * w + x] += 1.0f;
@@ -159,6 +161,10 @@ void compose_scene(const Image8& mask, const Image8* parts, const SceneOptions& 
         } else {
           c = screen;
           light *= shade[static_cast<std::size_t>(y) * w + x];
+          if (opt.half_light != 1.0) {  // the screen's own lights, not the person's
+            const double d = opt.half_left ? 0.5 * w - (x + 0.5) : (y + 0.5) - 0.5 * h;
+            light *= 1.0 + (opt.half_light - 1.0) * std::clamp(0.5 + d / 32.0, 0.0, 1.0);
+          }
           if (opt.wrinkles > 0) {
             // Vertical folds of varying width, sharpened towards their creases.
             const double ph = 0.05 * x + 0.9 * std::sin(0.013 * y + 0.002 * x * x / w);

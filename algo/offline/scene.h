@@ -17,7 +17,12 @@ struct SceneOptions {
   double noise_sigma = 4.0;   // sensor noise, grey levels
   double screen_bgr[3] = {40, 170, 50};  // the backdrop at full light
   double screen_gain = 1.0;   // < 1: an under-lit (dark) screen
+  double half_light = 1.0;    // the screen's own lights: the lower half (or the left half,
+  bool half_left = false;     // half_left) lit at this share, with a soft 32-px transition
   bool light_clothes = false; // white shirt and sleeves, light-grey trousers
+  // Albedo overrides (BGR, 0..255; negative = the default above): shirt and sleeves,
+  // trousers, skin (head, neck, hands).
+  double shirt_bgr[3] = {-1, -1, -1}, trousers_bgr[3] = {-1, -1, -1}, skin_bgr[3] = {-1, -1, -1};
   double spill = 0.0;         // share of the light on the person reflected off the screen
                               // (doubled within a few pixels of the silhouette's edge)
   double wrinkles = 0.0;      // depth of the folds in the cloth (0..0.5 darker)
