@@ -97,6 +97,33 @@ TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {
   }
 }
 
+
+// Uneven screen lighting: the lower half at a third of the light (which once made the key take
+// the dark half for the screen and the lit half for a person), the left half dim with shadows,
+// and a steep gradient. Chroma scales with the light; hue and saturation do not.
+TEST_F(SceneTest, UnevenlyLitScreensKey) {
+  for (int k = 0; k < 3; ++k) {
+    SceneOptions so;
+    if (k == 0) so.half_light = 1.0 / 3;
+    if (k == 1) so.half_light = 0.45, so.half_left = true, so.shadow = 0.5;
+    if (k == 2) so.gradient = 1.0;
+    compose_scene(mask, &parts, so, frame, truth);
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    ASSERT_TRUE(seg.segment(frame.view_bgr(), sil)) << k;
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << k;
+    Nv12Image nv;
+    bgr_to_nv12(frame, nv);
+    ASSERT_TRUE(seg.segment(nv.view(), sil)) << k;
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << k;
+    // The same with a plate of the same lighting.
+    const CleanPlate plate = plate_of(so);
+    ASSERT_TRUE(seg.set_plate(&plate));
+    ASSERT_TRUE(seg.segment(frame.view_bgr(), sil)) << k;
+    EXPECT_EQ(seg.plate_state(), PlateState::InUse) << k;
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << k;
+  }
+}
 TEST_F(SceneTest, PlateRemovesTheChairTheKeyKeeps) {
   SceneOptions so;
   so.prop = chair;

@@ -501,18 +501,25 @@ void Segmenter::estimate_screen() noexcept {
   int acc = 0, med = 0;
   for (; med < 256; ++med)
     if ((acc += sat_hist[med]) * 2 >= ncl) break;
-  // The screen's brighter end (90th percentile of the cluster's luma): a screen-hued pixel
-  // much brighter than any of the screen is light clothing with spill on it.
+  // The screen's brighter end (90th percentile of the luma of the samples with the screen's
+  // hue and at least sure_bg of its saturation, at any brightness): a screen-hued pixel much
+  // brighter than any of the screen is light clothing with spill on it. Hue and saturation,
+  // not the chroma cluster: chroma scales with the light, so a screen whose lower half is lit
+  // at a third makes two clusters, and the darker one must not set the screen's bright end.
   std::fill(sat_hist, sat_hist + 256, 0);
+  const double sat_bg = opt_.sure_bg * (med + 0.5) / 128.0;
+  int nbright = 0;
   for (int i = 0; i < ns; ++i) {
-    const int u = s[3 * i], v = s[3 * i + 1];
-    if (std::abs((u >> 3) - bu) > 1 || std::abs((v >> 3) - bv) > 1) continue;
+    const double u = s[3 * i] - 128, v = s[3 * i + 1] - 128;
+    const double along = u * ku + v * kv, perp = std::abs(u * kv - v * ku);
+    if (along <= 0 || perp > 0.5 * along || along < sat_bg * std::max(s[3 * i + 2] - 16, 8)) continue;
     ++sat_hist[s[3 * i + 2]];
+    ++nbright;
   }
   int ytop = 255;
   acc = 0;
   for (int y = 0; y < 256; ++y)
-    if ((acc += sat_hist[y]) * 10 >= n * 9) {
+    if ((acc += sat_hist[y]) * 10 >= nbright * 9) {
       ytop = y;
       break;
     }
