@@ -80,6 +80,41 @@ TEST_F(SceneTest, LightClothingWithSpillStaysPerson) {
   EXPECT_GT(fresh, legacy + 0.1);
 }
 
+// Strong spill: the band along the silhouette's edge reflects 0.6 of its light off the screen,
+// a dull green the lit screen itself never shows (it is outside the screen's own noise), so it
+// stays person. With the switch off (screen_noise = 0) the band is cut.
+TEST_F(SceneTest, StrongSpillBandOnGreyClothStaysPerson) {
+  SceneOptions so;
+  so.light_clothes = true, so.spill = 0.3;
+  compose_scene(mask, &parts, so, frame, truth);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.93);
+  EXPECT_GT(seg.screen().noise, 0.0);
+  ASSERT_TRUE(seg.segment(nv.view(), sil));
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.93);
+  SegmentOptions off;
+  off.screen_noise = 0;
+  Segmenter fixed(640, 480, off);
+  ASSERT_TRUE(fixed.segment(frame.view_bgr(), sil));
+  EXPECT_LT(mask_iou(sil.mask, truth), 0.9);
+}
+
+// Motion blur: the mixed band along the edges is cut at half coverage (the truth), not kept
+// whole as uncertain.
+TEST_F(SceneTest, MotionBlurredEdgesAreCutNearHalfCoverage) {
+  SceneOptions so;
+  so.motion_blur = 12;
+  compose_scene(mask, &parts, so, frame, truth);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  EXPECT_GE(mask_iou(sil.mask, truth), 0.87);
+}
+
 TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {
   for (int k = 0; k < 2; ++k) {
     SceneOptions so;

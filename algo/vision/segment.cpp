@@ -12,7 +12,8 @@
 //  2. screen model from a sample of those blocks (border rows and columns weighted up): the
 //     dominant chroma cluster gives the screen's hue direction k and its saturation s =
 //     (chroma . k) / (Y - 16);
-//  3. per block: sure background (hue within max_hue_deg of k, saturation >= sure_bg * s),
+//  3. per block: sure background (hue within max_hue_deg of k, saturation >= sure_bg * s, and
+//     chroma along k within screen_noise sigma of the screen's own, sigma its measured noise),
 //     sure person (saturation < sure_fg * s, or hue far off), uncertain between; with a clean
 //     plate the plate's verdict (shadow-tolerant: darker with the expected chroma is still
 //     background) overrides the key wherever the key is not sure background. Coarse to fine:
@@ -23,8 +24,10 @@
 //  4. 3x3 majority with uncertain = 1/2 (the neighbours decide), run-based connected components
 //     (8-connected person, 4-connected holes), the person's component chosen by continuity with
 //     the tracked box and by size, small holes filled;
-//  5. edge refinement: blocks inside the kept component are filled, blocks on its edge are
-//     decided per pixel (full-resolution luma; in BGR full-resolution colour).
+//  5. edge refinement: sure blocks inside the kept component are filled, uncertain ones and
+//     blocks on its edge are decided per pixel (full-resolution luma; in BGR full-resolution
+//     colour); an uncertain pixel between a sure-background and a sure-person block is taken
+//     as a mixture of the two (an edge, motion blur) and cut at half.
 // The legacy key (G - max(R, B), largest component, full resolution) stays for comparison.
 //
 // Legacy YUV frames (I420, NV12): the same test on RGB reconstructed with BT.601 limited-range
@@ -119,11 +122,12 @@ void yuv_blocks(const std::uint8_t* l0, const std::uint8_t* l1, const std::uint8
 
 // Segmenter::key_class() of n samples, branch-free (vectorises).
 struct KeyConsts {
-  std::int32_t ku, kv, tb, tf, t1, t2, ma, yu, yp;
+  std::int32_t ku, kv, tb, tf, t1, t2, ma, yu, yp, ts, tn;
 };
 void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t* ru, const std::uint8_t* rv, int n,
                  std::uint8_t* o) noexcept {
   const std::int32_t ku = k.ku, kv = k.kv, tb = k.tb, tf = k.tf, t1 = k.t1, t2 = k.t2, ma = k.ma, yu = k.yu, yp = k.yp;
+  const std::int32_t ts = k.ts, tn = k.tn;
   for (int i = 0; i < n; ++i) {
     const std::int32_t y = ry[i], cu = ru[i] - 128, cv = rv[i] - 128;
     const std::int32_t along = ku * cu + kv * cv;
@@ -131,7 +135,8 @@ void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t*
     const std::int32_t perp = pr < 0 ? -pr : pr;
     const std::int32_t yb = y - 16 > 12 ? y - 16 : 12;
     const std::int32_t person = (along < tf * yb) | (perp * 256 > t2 * along + (6 << 16)) | (y > yp);
-    const std::int32_t screen = (along >= tb * yb) & (along >= ma) & (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
+    const std::int32_t screen = (along >= tb * yb) & (along >= ts * yb - tn) & (along >= ma) &
+                                (perp * 256 <= t1 * along + (3 << 16)) & (y <= yu);
     o[i] = static_cast<std::uint8_t>(1 + person - (screen & (person ^ 1)));
   }
 }
@@ -523,6 +528,24 @@ void Segmenter::estimate_screen() noexcept {
       ytop = y;
       break;
     }
+  // The screen's own chroma noise: the robust spread (1.4826 x the median absolute deviation)
+  // of those samples' chroma along k about s (Y - 16), at least one code value. Sensor noise
+  // is about constant in chroma, so in saturation it grows as the light falls: a fixed
+  // fraction of s cannot be both loose enough in a shadow and tight enough where it is lit.
+  const double sat_med = (med + 0.5) / 128.0;
+  std::fill(sat_hist, sat_hist + 256, 0);  // |residual| in quarter code values
+  for (int i = 0; i < ns; ++i) {
+    const double u = s[3 * i] - 128, v = s[3 * i + 1] - 128;
+    const double along = u * ku + v * kv, perp = std::abs(u * kv - v * ku);
+    const double yb = std::max(s[3 * i + 2] - 16, 8);
+    if (along <= 0 || perp > 0.5 * along || along < sat_bg * yb) continue;
+    ++sat_hist[std::min(255, static_cast<int>(std::abs(along - sat_med * yb) * 4))];
+  }
+  acc = 0;
+  int mad = 0;
+  for (; mad < 255; ++mad)
+    if ((acc += sat_hist[mad]) * 2 >= nbright) break;
+  const double sigma = std::max(1.0, 1.4826 * (mad + 0.5) / 4);
   y_unsure_ = 16 + static_cast<int>(std::lround((ytop - 16) * opt_.spill_unsure));
   y_person_ = 16 + static_cast<int>(std::lround((ytop - 16) * opt_.spill_person));
   screen_.u = static_cast<int>(std::lround(mu + 128));
@@ -535,6 +558,9 @@ void Segmenter::estimate_screen() noexcept {
   kv_ = static_cast<std::int32_t>(std::lround(kv * 256));
   thr_bg_ = static_cast<std::int32_t>(std::lround(opt_.sure_bg * screen_.saturation * 256));
   thr_fg_ = static_cast<std::int32_t>(std::lround(opt_.sure_fg * screen_.saturation * 256));
+  thr_s_ = opt_.screen_noise > 0 ? static_cast<std::int32_t>(std::lround(screen_.saturation * 256)) : 0;
+  noise_ = static_cast<std::int32_t>(std::lround(opt_.screen_noise * sigma * 256));
+  screen_.noise = sigma;
   const double t = std::tan(std::clamp(opt_.max_hue_deg, 1.0, 80.0) * 3.14159265358979 / 180);
   tan_ = static_cast<std::int32_t>(std::lround(t * 256));
   tan2_ = static_cast<std::int32_t>(std::lround(std::min(t * 2, 20.0) * 256));
@@ -548,7 +574,7 @@ inline int Segmenter::key_class(int y, int u, int v) const noexcept {
   const std::int32_t perp = std::abs(kv_ * cu - ku_ * cv);   // x 256
   const std::int32_t yb = std::max(y - 16, 12);
   if (along < thr_fg_ * yb || perp * 256 > tan2_ * along + (6 << 16) || y > y_person_) return 2;
-  if (along >= thr_bg_ * yb && along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16) && y <= y_unsure_)
+  if (along >= bg_limit(yb) && along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16) && y <= y_unsure_)
     return 0;
   return 1;
 }
@@ -559,8 +585,8 @@ inline bool Segmenter::key_leans_screen(int y, int u, int v) const noexcept {
   const std::int32_t cu = u - 128, cv = v - 128;
   const std::int32_t along = ku_ * cu + kv_ * cv;
   const std::int32_t perp = std::abs(kv_ * cu - ku_ * cv);
-  return along >= ((thr_bg_ + thr_fg_) >> 1) * std::max(y - 16, 12) && perp * 256 <= tan2_ * along &&
-         y <= y_unsure_;
+  const std::int32_t yb = std::max(y - 16, 12);
+  return along >= lean_limit(yb) && perp * 256 <= tan2_ * along && y <= y_unsure_;
 }
 
 // Plate class of one sample given the plate's luma and block chroma: background when the
@@ -578,7 +604,10 @@ inline int Segmenter::plate_class(int y, int u, int v, int py, int pu, int pv, i
 }
 
 // The plate's verdict over the key's classes o[0..n) of samples y, u, v (blocks bx0, bx0 + step,
-// ... of block row `row`); counts for the stale check.
+// ... of block row `row`); counts for the stale check. The plate says where the empty scene is
+// (an uncertain block the plate sees as background is background); that a block is not the
+// empty scene does not make an uncertain block sure person: a mixture of the screen and the
+// person (an edge, motion blur) is not the empty scene either, and is decided per pixel.
 void Segmenter::plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row,
                            int bx0, int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept {
   const std::uint8_t* py = plate_->block_y() + row + bx0;
@@ -590,7 +619,7 @@ void Segmenter::plate_span(const std::uint8_t* y, const std::uint8_t* u, const s
     const int p = plate_class(y[i], u[i], v[i], py[j], pu[j], pv[j], ps[j]);
     key_bg += k == 0;
     disagree += k == 0 && p == 2;
-    o[i] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 ? k : p));
+    o[i] = static_cast<std::uint8_t>(k == 0 ? 0 : (p == 1 || (p == 2 && k == 1) ? k : p));
   }
 }
 
@@ -604,7 +633,7 @@ void Segmenter::classify_span(int by, int bx0, int bx1, bool plate) noexcept {
   const std::uint8_t* rv = bv_.data() + row + bx0;
   std::uint8_t* o = tmp_.data() + static_cast<std::size_t>(by + 1) * stride_ + 1 + bx0;
   if (screen_.valid)
-    key_classes(KeyConsts{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_}, ry, ru, rv, n, o);
+    key_classes(KeyConsts{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_, thr_s_, noise_}, ry, ru, rv, n, o);
   else
     std::memset(o, 1, n);  // no screen: only a plate can decide
   long unused = 0;
@@ -620,7 +649,7 @@ void Segmenter::classify_span(int by, int bx0, int bx1, bool plate) noexcept {
 // stale check.
 void Segmenter::classify_coarse(bool plate, long& key_bg, long& disagree) noexcept {
   const int ncx = (cw_ + 1) / 2, ncy = (ch_ + 1) / 2;
-  const KeyConsts kc{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_};
+  const KeyConsts kc{ku_, kv_, thr_bg_, thr_fg_, tan_, tan2_, min_along_, y_unsure_, y_person_, thr_s_, noise_};
   for (int cy = 0; cy < ncy; ++cy) {
     const std::size_t c0 = static_cast<std::size_t>(cy) * ncx, row = static_cast<std::size_t>(2 * cy) * cw_;
     const std::uint8_t* sy = sy_.data() + c0;
@@ -922,6 +951,39 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) const noexcept {
                                                (perp * 256 <= tan2_ * along) << 2);
       ++nb.n;
     }
+  // The nearest sure-background and sure-person blocks (classes in tmp_) in the four directions.
+  // The screen's end is the nearest sure-background block; the person's end the sure-person
+  // block farthest in colour from it in the opposite direction (blocks nearer the edge may
+  // themselves be mixed: a blurred thin limb).
+  const std::uint8_t* cls = tmp_.data();
+  int db = kMixReach + 1, dmax = -1, dir = 0;
+  std::size_t jb = 0, jf = 0;
+  static constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  for (int i = 0; i < 4; ++i)
+    for (int k = 1; k <= kMixReach && k < db; ++k) {
+      const int nx = bx + k * kDir[i][0], ny = by + k * kDir[i][1];
+      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) break;
+      if (cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx] == 0) db = k, jb = plane_index(nx, ny), dir = i;
+    }
+  nb.mix = false;
+  if (db > kMixReach) return;
+  nb.b[0] = by_[jb], nb.b[1] = bu_[jb], nb.b[2] = bv_[jb];
+  {  // away from the screen
+    const auto& d = kDir[dir ^ 1];
+    for (int k = 1; k <= kMixReach; ++k) {
+      const int nx = bx + k * d[0], ny = by + k * d[1];
+      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) break;
+      const int c = cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx];
+      if (c == 0) break;
+      if (c != 2) continue;
+      const std::size_t j = plane_index(nx, ny);
+      const int ey = by_[j] - nb.b[0], eu = bu_[j] - nb.b[1], ev = bv_[j] - nb.b[2];
+      const int dist = ey * ey + eu * eu + ev * ev;
+      if (dist > dmax) dmax = dist, jf = j;
+    }
+  }
+  nb.mix = dmax >= 0;
+  if (nb.mix) nb.f[0] = by_[jf], nb.f[1] = bu_[jf], nb.f[2] = bv_[jf];
 }
 
 // Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
@@ -966,16 +1028,23 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, const Neighbours& n
         const int hue = nb.hue[bn];
         if (along < thr_fg_ * yb || (hue & 1) || yy > y_person_)
           k = 2;
-        else if (along >= thr_bg_ * yb && (hue & 2) && yy <= y_unsure_)
+        else if (along >= bg_limit(yb) && (hue & 2) && yy <= y_unsure_)
           k = 0;
         else
           k = 1;
-        lean = k == 1 && along >= ((thr_bg_ + thr_fg_) >> 1) * yb && (hue & 4) && yy <= y_unsure_;
+        lean = k == 1 && along >= lean_limit(yb) && (hue & 4) && yy <= y_unsure_;
       }
     }
   }
+  if (k == 1 && nb.mix) {
+    // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's
+    // share along the line from the one to the other decides, cut at half.
+    const int fy = nb.f[0] - nb.b[0], fu = nb.f[1] - nb.b[1], fv = nb.f[2] - nb.b[2];
+    const int dot = (yy - nb.b[0]) * fy + (uu - nb.b[1]) * fu + (vv - nb.b[2]) * fv;
+    lean = 2 * dot < fy * fy + fu * fu + fv * fv;
+  }
   if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint
-  if (!plate_ || plate_state_ != PlateState::InUse || k == 0) return k;
+  if (!plate_ || plate_state_ != PlateState::InUse || k == 0 || (k == 1 && nb.mix)) return k;
   const int p = plate_class(yy, uu, vv, plate_->y_mean()[static_cast<std::size_t>(y) * w_ + x],
                             plate_->u_mean()[bo], plate_->v_mean()[bo], plate_->c_spread()[bo]);
   return p == 1 ? k : p;
@@ -1004,6 +1073,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 1, gaps_[g].x1 - gaps_[g].x0 + 1);
   }
   std::uint8_t* m = out.mask.data.data();
+  const std::uint8_t* cls = tmp_.data();  // the blocks' classes (classify_blocks())
   const int w = w_, h = h_;
   int area = 0, px0 = w, px1 = -1, py0 = h, py1 = -1;
   Neighbours nb;
@@ -1018,7 +1088,10 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       const int n = r0[c - 1] + r0[c] + r0[c + 1] + r1[c - 1] + r1[c + 1] + r2[c - 1] + r2[c] + r2[c + 1];
       if (!self && n == 0) continue;
       const int x0 = 2 * bx, x1 = std::min(x0 + 1, w - 1);
-      const bool inner = self && n == 8;
+      // Filled without a look at its pixels: a kept block inside the component that is not
+      // uncertain (sure person, or a filled hole). Uncertain blocks (a blurred band) are
+      // decided per pixel wherever they are.
+      const bool inner = self && n == 8 && cls[static_cast<std::size_t>(by + 1) * s + 1 + bx] != 1;
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
       if (!inner) neighbours(bx, by, nb);
       bool any = false;

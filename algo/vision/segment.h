@@ -28,6 +28,12 @@ struct SegmentOptions {
   // folds in the cloth are darker with the same saturation (they stay background).
   double sure_bg = 0.55;
   double sure_fg = 0.30;
+  // Sure background also needs chroma along the screen within this many of the screen's own
+  // chroma noise (sigma, measured per frame) of s (Y - 16): a colour outside the screen's
+  // noise is not the screen, however near its saturation (green spill on grey cloth is a dull
+  // green the lit screen never shows). 0: off. An uncertain pixel leans to the screen above
+  // the midpoint of the two limits.
+  double screen_noise = 4.0;
   double max_hue_deg = 30.0;    // chroma direction tolerance around the screen's hue
   // Spill: a screen-hued pixel this many times brighter (Y - 16) than the screen's bright end
   // (its 90th percentile) is not sure background / is sure person.
@@ -53,6 +59,7 @@ struct ScreenModel {
   int y = 0;                // its mean luma
   double saturation = 0;    // |chroma along the screen direction| / (Y - 16), median
   double coverage = 0;      // share of the samples in the cluster
+  double noise = 0;         // robust spread of its chroma along the screen direction (code values)
 };
 
 struct Silhouette {
@@ -114,7 +121,13 @@ class Segmenter {
     int y[9], x2[9], y2[9];  // mean luma, 2 x block column and row
     std::int32_t along[9];   // the key's chroma terms (key_class() without the luma tests)
     std::uint8_t hue[9];     // bit 0: hue far off (person), 1: hue and length of a screen, 2: leans
+    // The nearest sure-background and sure-person blocks within kMixReach blocks along the
+    // block's row and column (mean luma, chroma), when both exist: an uncertain pixel between
+    // them is a mixture of the two, cut at half.
+    bool mix = false;
+    int b[3], f[3];
   };
+  static constexpr int kMixReach = 8;
   void neighbours(int bx, int by, Neighbours& nb) const noexcept;
   int pixel_class(const FrameView& f, int x, int y, const Neighbours& nb) const noexcept;
   int key_class(int y, int u, int v) const noexcept;
@@ -156,6 +169,9 @@ class Segmenter {
   std::int32_t thr_bg_ = 0, thr_fg_ = 0;  // along * 256 >= thr * (Y - 16)
   std::int32_t tan_ = 0, tan2_ = 0;       // |perp| * 256 <= tan * along
   std::int32_t min_along_ = 0;
+  std::int32_t thr_s_ = 0, noise_ = 0;    // sure background also: along >= thr_s_ (Y - 16) - noise_
+  std::int32_t bg_limit(std::int32_t yb) const noexcept { return std::max(thr_bg_ * yb, thr_s_ * yb - noise_); }
+  std::int32_t lean_limit(std::int32_t yb) const noexcept { return (bg_limit(yb) + thr_fg_ * yb) >> 1; }
   int y_unsure_ = 255, y_person_ = 255;
   const CleanPlate* plate_ = nullptr;
   PlateState plate_state_ = PlateState::None;
