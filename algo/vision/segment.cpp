@@ -951,10 +951,15 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) const noexcept {
                                                (perp * 256 <= tan2_ * along) << 2);
       ++nb.n;
     }
-  // The nearest sure-background and sure-person blocks (classes in tmp_) in the four directions.
-  // The screen's end is the nearest sure-background block; the person's end the sure-person
-  // block farthest in colour from it in the opposite direction (blocks nearer the edge may
-  // themselves be mixed: a blurred thin limb).
+  nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
+}
+
+// The mixture's ends for block nb (Neighbours::mix). The screen's end is the nearest
+// sure-background block; the person's end the sure-person block farthest in colour from it in
+// the opposite direction (blocks nearer the edge may themselves be mixed: a blurred thin limb).
+void Segmenter::mix_ends(Neighbours& nb) const noexcept {
+  nb.mix_done = true;
+  const int bx = nb.bx, by = nb.by;
   const std::uint8_t* cls = tmp_.data();
   int db = kMixReach + 1, dmax = -1, dir = 0;
   std::size_t jb = 0, jf = 0;
@@ -988,7 +993,7 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) const noexcept {
 
 // Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
 // block's chroma (YUV), against the key and the plate.
-int Segmenter::pixel_class(const FrameView& f, int x, int y, const Neighbours& nb) const noexcept {
+int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept {
   const std::size_t bi = nb.bi, bo = nb.bo;
   int yy, uu, vv;
   if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
@@ -1036,6 +1041,7 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, const Neighbours& n
       }
     }
   }
+  if (k == 1 && !nb.mix_done) mix_ends(nb);
   if (k == 1 && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's
     // share along the line from the one to the other decides, cut at half.

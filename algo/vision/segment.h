@@ -123,13 +123,15 @@ class Segmenter {
     std::uint8_t hue[9];     // bit 0: hue far off (person), 1: hue and length of a screen, 2: leans
     // The nearest sure-background and sure-person blocks within kMixReach blocks along the
     // block's row and column (mean luma, chroma), when both exist: an uncertain pixel between
-    // them is a mixture of the two, cut at half.
-    bool mix = false;
+    // them is a mixture of the two, cut at half. Found by mix_ends() for the first uncertain
+    // pixel of the block (mix_done).
+    bool mix = false, mix_done = false;
     int b[3], f[3];
   };
   static constexpr int kMixReach = 8;
   void neighbours(int bx, int by, Neighbours& nb) const noexcept;
-  int pixel_class(const FrameView& f, int x, int y, const Neighbours& nb) const noexcept;
+  void mix_ends(Neighbours& nb) const noexcept;
+  int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept;
   int key_class(int y, int u, int v) const noexcept;
   bool key_leans_screen(int y, int u, int v) const noexcept;
   int plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept;
