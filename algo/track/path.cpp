@@ -6,7 +6,9 @@
 namespace posegraph {
 
 namespace {
-constexpr std::int64_t kUnreachable = std::numeric_limits<std::int64_t>::min();
+// A state no path reaches. Half the type's range, so that subtracting a turn cost from it (in
+// the kept-steps loop, which does not test for it) cannot overflow and stays at or below it.
+constexpr std::int64_t kUnreachable = std::numeric_limits<std::int64_t>::min() / 2;
 }
 
 AdjacencyView adjacency_of(const Graph& g) { return {g.adjacency_offsets(), g.adjacency()}; }
@@ -31,7 +33,8 @@ constexpr std::uint32_t kTurnBit = 0x80000000u;
 }
 
 // Which states of `prev` each state of `cur` may come from: staying first, then the
-// neighbours in adjacency order (the order the direct loop visits them, so ties break alike).
+// neighbours by ascending node id. The first of equal values is then the one the direct loop's
+// tie rule picks (staying, then the lower node id), so the kept loop needs no tie test.
 bool PathSelector::make_steps(const AdjacencyView& g, std::span<const Scored> prev, std::span<const Scored> cur,
                               const HeadingCost& turn, bool turns, int entry) noexcept {
   std::uint32_t* first = first_.data() + static_cast<std::size_t>(entry) * (static_cast<std::size_t>(max_states_) + 1);
@@ -46,6 +49,7 @@ bool PathSelector::make_steps(const AdjacencyView& g, std::span<const Scored> pr
       if (m == max_steps_) fits = false;
       else step[m++] = static_cast<std::uint32_t>(s);
     }
+    const std::size_t moves = m;
     for (std::uint32_t u : g.neighbours(static_cast<int>(v))) {
       const std::int32_t s = slot_[u];
       if (s < 0) continue;
@@ -54,7 +58,11 @@ bool PathSelector::make_steps(const AdjacencyView& g, std::span<const Scored> pr
         break;
       }
       const bool flip = turns && HeadingCost::flipped(turn.heading[u], turn.heading[v]);
-      step[m++] = static_cast<std::uint32_t>(s) | (flip ? kTurnBit : 0);
+      // Insertion by node id (the lists are short, and usually sorted already).
+      const std::uint32_t e = static_cast<std::uint32_t>(s) | (flip ? kTurnBit : 0);
+      std::size_t j = m++;
+      for (; j > moves && prev[step[j - 1] & ~kTurnBit].node > u; --j) step[j] = step[j - 1];
+      step[j] = e;
     }
   }
   first[cur.size()] = static_cast<std::uint32_t>(m);
@@ -127,19 +135,19 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
     if (cached) {
       const std::uint32_t* first = first_.data() + static_cast<std::size_t>(entry) * (static_cast<std::size_t>(max_states_) + 1);
       const std::uint32_t* step = step_.get() + static_cast<std::size_t>(entry) * max_steps_;
+      const std::int64_t cost = turn.cost;
       for (std::size_t i = 0; i < cur.size(); ++i) {
-        const std::uint32_t v = cur[i].node;
         std::int64_t best = kUnreachable;
         std::int32_t arg = -1;
-        std::uint32_t arg_node = 0;
+        // Branch-free: an unreachable state gives at most kUnreachable, so it never wins; of
+        // equal values the first wins, which is the direct loop's tie rule (see make_steps).
         for (std::uint32_t e = first[i]; e < first[i + 1]; ++e) {
-          const std::int32_t s = static_cast<std::int32_t>(step[e] & ~kTurnBit);
-          if (fp[s] == kUnreachable) continue;
-          const std::int64_t val = fp[s] - (step[e] & kTurnBit ? turn.cost : 0);
-          if (val < best) continue;
-          const std::uint32_t u = prev[static_cast<std::size_t>(s)].node;
-          // Same rule as below: staying (listed first) wins ties, then the lower node id.
-          if (val > best || (arg_node != v && u < arg_node)) best = val, arg = s, arg_node = u;
+          const std::uint32_t st = step[e];
+          const std::int32_t s = static_cast<std::int32_t>(st & ~kTurnBit);
+          const std::int64_t val = fp[s] - (cost & -static_cast<std::int64_t>(st >> 31));
+          const bool better = val > best;
+          best = better ? val : best;
+          arg = better ? s : arg;
         }
         f[i] = arg >= 0 ? best + cur[i].score : kUnreachable;
         b[i] = arg;
@@ -231,7 +239,7 @@ void brute(const AdjacencyView& g, std::span<const std::span<const Scored>> fram
 
 std::int64_t brute_force_best_total(const AdjacencyView& g, int start,
                                     std::span<const std::span<const Scored>> frames, const HeadingCost& turn) {
-  std::int64_t best = kUnreachable;
+  std::int64_t best = std::numeric_limits<std::int64_t>::min();
   if (frames.empty()) return best;
   // The first frame must be in the closed neighbourhood of start: same rule as a step.
   for (const Scored& s : frames[0])
