@@ -21,7 +21,10 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
       cost_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
       valid_(static_cast<std::size_t>(samples_)),
       skin_(static_cast<std::size_t>(samples_)),
-      class_lut_(kPartLabelCount) {
+      class_lut_(16, 0),
+      valid_index_(static_cast<std::size_t>(samples_)),
+      cost_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
+      facing_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount) {
   for (int l = 0; l < kPartLabelCount; ++l)
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
   opt_.tolerance = std::max(1, opt_.tolerance);
@@ -35,6 +38,7 @@ void AppearanceModel::reset() noexcept {
 }
 
 void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
+  valid_count_ = 0;
   if (samples.size() < static_cast<std::size_t>(4 * samples_)) {
     std::fill(valid_.begin(), valid_.end(), std::uint8_t{0});
     return;
@@ -78,25 +82,48 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
       for (int c = 1; c < kAppearanceClassCount; ++c) cost[c] = static_cast<std::uint8_t>(cost[c] - best);
     }
   }
+  // The terms penalty() adds for a covered sample under each class (class 0: no label, none).
+  const int face_c = static_cast<int>(AppearanceClass::Face), hair_c = static_cast<int>(AppearanceClass::Hair);
+  for (int s = 0; s < samples_; ++s) {
+    if (!valid_[static_cast<std::size_t>(s)]) continue;
+    const std::size_t row = static_cast<std::size_t>(valid_count_) * kAppearanceClassCount;
+    valid_index_[static_cast<std::size_t>(valid_count_++)] = static_cast<std::uint32_t>(s);
+    const std::uint8_t* cost = cost_.data() + static_cast<std::size_t>(s) * kAppearanceClassCount;
+    cost_table_[row] = 0;
+    facing_table_[row] = 0;
+    for (int c = 1; c < kAppearanceClassCount; ++c) {
+      const bool is_head = c == face_c || c == hair_c;
+      const std::uint32_t w = static_cast<std::uint32_t>(is_head ? opt_.head_weight : 1);
+      cost_table_[row + static_cast<std::size_t>(c)] = (std::uint64_t{w} << 32) | (w * cost[c]);
+      const bool wrong = is_head && skin_[static_cast<std::size_t>(s)] != (c == face_c);
+      facing_table_[row + static_cast<std::size_t>(c)] = (is_head ? 1u : 0u) | (wrong ? std::uint64_t{1} << 32 : 0u);
+    }
+  }
 }
 
 Score AppearanceModel::penalty(int node) const noexcept {
   const std::uint8_t* parts = g_.parts(node);
   if (!parts) return 0;
-  std::int32_t sum = 0, n = 0, head = 0, wrong = 0;
-  for (int s = 0; s < samples_; ++s) {
-    if (!valid_[static_cast<std::size_t>(s)]) continue;
-    const int label = (s & 1 ? parts[s / 2] >> 4 : parts[s / 2]) & 15;
-    if (label == 0) continue;
-    const int c = class_lut_[static_cast<std::size_t>(label)];
-    if (facing_ && (label == static_cast<int>(PartLabel::Face) || label == static_cast<int>(PartLabel::Hair))) {
-      ++head;
-      wrong += skin_[static_cast<std::size_t>(s)] != (label == static_cast<int>(PartLabel::Face));
-    }
-    const int w = c == static_cast<int>(AppearanceClass::Face) || c == static_cast<int>(AppearanceClass::Hair) ? opt_.head_weight : 1;
-    sum += w * cost_[static_cast<std::size_t>(s) * kAppearanceClassCount + static_cast<std::size_t>(c)];
-    n += w;
+  // Per covered sample, the node's label there picks the prepared terms of its class (labels
+  // 4 bits a sample, the even sample in the low half of the byte).
+  std::uint64_t terms = 0;
+  std::uint64_t facing = 0;
+  const std::uint32_t* index = valid_index_.data();
+  const std::uint64_t* cost = cost_table_.data();
+  for (int k = 0; k < valid_count_; ++k, cost += kAppearanceClassCount) {
+    const std::uint32_t s = index[k];
+    const int label = (parts[s >> 1] >> ((s & 1) << 2)) & 15;
+    terms += cost[class_lut_[static_cast<std::size_t>(label)]];
   }
+  if (facing_) {
+    const std::uint64_t* f = facing_table_.data();
+    for (int k = 0; k < valid_count_; ++k, f += kAppearanceClassCount) {
+      const std::uint32_t s = index[k];
+      facing += f[class_lut_[static_cast<std::size_t>((parts[s >> 1] >> ((s & 1) << 2)) & 15)]];
+    }
+  }
+  const std::int32_t sum = static_cast<std::int32_t>(terms & 0xffffffffu), n = static_cast<std::int32_t>(terms >> 32);
+  const std::int32_t head = static_cast<std::int32_t>(facing & 0xffffffffu), wrong = static_cast<std::int32_t>(facing >> 32);
   if (n == 0) return 0;
   const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
   const std::int64_t facing_q15 = static_cast<std::int64_t>(wrong) * kScoreOne / std::max(head, kFacingSamples);

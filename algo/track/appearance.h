@@ -82,6 +82,13 @@ class AppearanceModel {
   std::vector<std::uint8_t> skin_;       // samples: 1 nearer skin than hair, 0 nearer hair
   bool facing_ = false;                  // skin_ is meaningful (skin and hair both learned)
   std::vector<std::uint8_t> class_lut_;  // part label -> appearance class
+  // What penalty() adds up, per covered sample of the prepared frame (the first valid_count_
+  // of valid_index_) and class: (weight x cost) | weight << 32; with facing_ also
+  // head | wrong << 16. A node's penalty is then one table look-up per covered sample.
+  std::vector<std::uint32_t> valid_index_;
+  int valid_count_ = 0;
+  std::vector<std::uint64_t> cost_table_;
+  std::vector<std::uint64_t> facing_table_;
 };
 
 }  // namespace posegraph
