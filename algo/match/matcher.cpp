@@ -131,7 +131,8 @@ Matcher::Matcher(const Graph& g, const MatcherKernel& kernel)
       k_(&kernel),
       n_(g.canonical().pixels()),
       q_(static_cast<std::size_t>(g.image_stride()), 0),
-      coarse_(static_cast<std::size_t>(g.coarse_count()), 0) {}
+      coarse_(static_cast<std::size_t>(g.coarse_count()), 0),
+      bound_(static_cast<std::size_t>(g.node_count())) {}
 
 void Matcher::set_input(std::span<const std::uint8_t> q) noexcept {
   std::copy_n(q.begin(), std::min<std::size_t>(q.size(), static_cast<std::size_t>(n_)), q_.begin());
@@ -174,16 +175,39 @@ double Matcher::upper_bound(int node) const noexcept {
 
 int Matcher::score_candidates(std::span<const std::uint32_t> candidates, Score margin, std::span<Scored> out,
                               CascadeCounters* counters) noexcept {
+  // Bounds first, then the candidate with the highest bound scored in full: the best so far
+  // starts near the final best (the bounds are tight), so the in-order pass below rejects
+  // nearly every candidate that cannot come within the margin. Rejecting against a score some
+  // candidate really has is what the in-order cascade does too: the result is the same.
+  const std::size_t nc = candidates.size();
   Score best = -kScoreOne - 1;
+  int lead = -1;
+  if (nc > 1 && bound_.size() >= nc) {
+    double top = 0;
+    for (std::size_t i = 0; i < nc; ++i) {
+      const double b = upper_bound(static_cast<int>(candidates[i]));
+      bound_[i] = b;
+      if (lead < 0 || b > top) top = b, lead = static_cast<int>(i);
+    }
+  }
+  Score lead_score = 0;
+  if (lead >= 0) best = lead_score = score(static_cast<int>(candidates[static_cast<std::size_t>(lead)]));
   int m = 0;
   std::uint64_t rejected = 0;
-  for (std::uint32_t c : candidates) {
+  for (std::size_t i = 0; i < nc; ++i) {
+    const std::uint32_t c = candidates[i];
     const int node = static_cast<int>(c);
-    if (m > 0 && upper_bound(node) < static_cast<double>(best) - margin) {
-      ++rejected;
-      continue;
+    Score s;
+    if (static_cast<int>(i) == lead) {
+      s = lead_score;
+    } else {
+      if ((m > 0 || lead >= 0) &&
+          (lead >= 0 ? bound_[i] : upper_bound(node)) < static_cast<double>(best) - margin) {
+        ++rejected;
+        continue;
+      }
+      s = score(node);
     }
-    const Score s = score(node);
     best = std::max(best, s);
     out[static_cast<std::size_t>(m++)] = {c, s};
   }

@@ -74,8 +74,9 @@ class Matcher {
   // is at least best - margin, where best is the highest candidate score: the result does not
   // depend on the order. A candidate is skipped without its full dot product when an upper
   // bound from the coarse level (block sums plus the Cauchy-Schwarz bound on the residuals,
-  // exact, see matcher.cpp) already lies below (best so far) - margin. Returns the number
-  // written; `out` must hold candidates.size() entries.
+  // exact, see matcher.cpp) already lies below (best so far) - margin; the candidate with the
+  // highest bound is scored first. Returns the number written; `out` must hold
+  // candidates.size() entries.
   int score_candidates(std::span<const std::uint32_t> candidates, Score margin,
                        std::span<Scored> out, CascadeCounters* counters = nullptr) noexcept;
 
@@ -91,6 +92,7 @@ class Matcher {
   int n_;
   std::vector<std::uint8_t> q_;
   std::vector<std::uint16_t> coarse_;
+  std::vector<double> bound_;  // score_candidates: each candidate's upper bound
   NodeStats in_{};
 };
 
