@@ -72,6 +72,34 @@ TEST(ChessboardDistance, MatchesBruteForceOnRandomMasks) {
   }
 }
 
+// Boxes wide enough for the eight-pixel vector path (its row ends, tails and carries), with
+// sparse and dense silhouettes, some touching the box's edges only.
+TEST(ChessboardDistance, MatchesBruteForceOnWiderMasks) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 24; ++trial) {
+    const int w = 7 + static_cast<int>(rng() % 60), h = 1 + static_cast<int>(rng() % 40);
+    const double density = trial % 4 == 0 ? 0.002 : (trial % 4 == 1 ? 0.02 : (trial % 4 == 2 ? 0.3 : 0.8));
+    Image8 m(w + 9, h + 3, 1, 0);
+    std::bernoulli_distribution on(density);
+    for (auto& v : m.data) v = on(rng) ? 255 : 0;
+    const Rect box{trial % 5, 1, w, h};
+    std::vector<std::uint16_t> d(static_cast<std::size_t>(w) * h);
+    chessboard_distance(m, box, d);
+    EXPECT_EQ(d, brute_force(m, box)) << "trial " << trial << " " << w << "x" << h;
+  }
+  // One pixel in a corner of a wide box: distances up to the far corner.
+  Image8 m(130, 50, 1, 0);
+  m.row(49)[129] = 255;
+  std::vector<std::uint16_t> d(130 * 50);
+  chessboard_distance(m, Rect{0, 0, 130, 50}, d);
+  EXPECT_EQ(d, brute_force(m, Rect{0, 0, 130, 50}));
+  EXPECT_EQ(d[0], 129);
+  // No silhouette in a wide box: everything saturates.
+  Image8 e(40, 20, 1, 0);
+  chessboard_distance(e, Rect{0, 0, 40, 20}, d);
+  for (int i = 0; i < 800; ++i) ASSERT_EQ(d[i], 65535) << i;
+}
+
 TEST(ResizeBilinear, ConstantStaysConstant) {
   std::vector<std::uint16_t> src(37 * 23, 417);
   std::vector<float> dst(32 * 48, -1.0f);

@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace posegraph {
 namespace {
@@ -16,15 +21,14 @@ bool box_inside(const Image8& mask, const Rect& box) {
 
 }  // namespace
 
+namespace {
+
 // Two-pass chamfer transform with the 3x3 unit mask (Rosenfeld & Pfaltz), exact for the
 // chessboard metric: the forward pass takes min(left, up-left, up, up-right) + 1, the backward
 // pass min(self, right + 1, down-left + 1, down + 1, down-right + 1). The row above/below is
 // read through a sliding window held in registers; silhouette pixels are skipped.
-void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uint16_t> out) {
-  if (!box_inside(mask, box)) return;
+void chessboard_scalar(const Image8& mask, const Rect& box, std::uint16_t* d) {
   const int w = box.width, h = box.height;
-  if (out.size() < static_cast<std::size_t>(w) * h) return;
-  std::uint16_t* d = out.data();
   for (int y = 0; y < h; ++y) {
     const std::uint8_t* m = mask.row(box.y + y) + box.x;
     std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
@@ -76,6 +80,120 @@ void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uin
       dr = dc, dc = dl;
     }
   }
+}
+
+#if defined(__SSE2__)
+// The same transform eight pixels at a time. Within a row, the horizontal step
+// r[x] = min(T[x], r[x - 1] + 1) is the running minimum of T[x - k] + k: three shifted minimums
+// inside a vector, then the carry from the vector before. Computed in int16 with "no
+// silhouette in reach" as kFar16, so the caller keeps every true distance below it.
+constexpr std::int16_t kFar16 = 0x7ff0;
+
+inline __m128i load8(const std::uint16_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); }
+inline void store8(std::uint16_t* p, __m128i v) { _mm_storeu_si128(reinterpret_cast<__m128i*>(p), v); }
+inline __m128i far_lanes(int from, int to) {  // kFar16 in lanes [from, to), 0 elsewhere
+  alignas(16) std::int16_t t[8] = {};
+  for (int i = from; i < to; ++i) t[i] = kFar16;
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(t));
+}
+
+// The constants of the scans: kFar16 in the lanes a shift by 1, 2, 4 lanes empties, from the
+// left (forward) and from the right (backward), and the distances to the carried pixel.
+struct ScanConstants {
+  __m128i far = _mm_set1_epi16(kFar16), one = _mm_set1_epi16(1), two = _mm_set1_epi16(2),
+          four = _mm_set1_epi16(4);
+  __m128i from_left[3] = {far_lanes(0, 1), far_lanes(0, 2), far_lanes(0, 4)};
+  __m128i from_right[3] = {far_lanes(7, 8), far_lanes(6, 8), far_lanes(4, 8)};
+  __m128i left_steps = _mm_setr_epi16(1, 2, 3, 4, 5, 6, 7, 8), right_steps = _mm_setr_epi16(8, 7, 6, 5, 4, 3, 2, 1);
+};
+
+// min(left, mid, right) + 1 of row r at x..x+7, with kFar16 beyond the row's ends.
+inline __m128i min3_plus1(const std::uint16_t* r, int x, int w, const ScanConstants& k) {
+  const __m128i mid = load8(r + x);
+  const __m128i left = x > 0 ? load8(r + x - 1) : _mm_or_si128(_mm_slli_si128(mid, 2), k.from_left[0]);
+  const __m128i right = x + 8 < w ? load8(r + x + 1) : _mm_or_si128(_mm_srli_si128(mid, 2), k.from_right[0]);
+  return _mm_add_epi16(_mm_min_epi16(_mm_min_epi16(left, mid), right), k.one);
+}
+
+// The running minimum of v[x -/+ j] + j within the vector and from `carry` (the pixel just
+// before it in the scan's direction), capped at kFar16.
+template <bool kRightwards>
+inline __m128i running_min(__m128i v, int carry, const ScanConstants& k) {
+  const __m128i* fill = kRightwards ? k.from_left : k.from_right;
+  auto shift = [](__m128i a, auto lanes) {
+    return kRightwards ? _mm_slli_si128(a, 2 * decltype(lanes)::value) : _mm_srli_si128(a, 2 * decltype(lanes)::value);
+  };
+  v = _mm_min_epi16(v, _mm_add_epi16(_mm_or_si128(shift(v, std::integral_constant<int, 1>{}), fill[0]), k.one));
+  v = _mm_min_epi16(v, _mm_add_epi16(_mm_or_si128(shift(v, std::integral_constant<int, 2>{}), fill[1]), k.two));
+  v = _mm_min_epi16(v, _mm_add_epi16(_mm_or_si128(shift(v, std::integral_constant<int, 4>{}), fill[2]), k.four));
+  const __m128i steps = kRightwards ? k.left_steps : k.right_steps;
+  v = _mm_min_epi16(v, _mm_add_epi16(_mm_set1_epi16(static_cast<std::int16_t>(carry)), steps));
+  return _mm_min_epi16(v, k.far);
+}
+
+// min(r[x - 1], r[x], r[x + 1]) + 1 for one pixel, kFar16 beyond the row's ends.
+inline int min3_plus1(const std::uint16_t* r, int x, int w) {
+  return std::min(std::min(x > 0 ? r[x - 1] : kFar16, static_cast<int>(r[x])), x + 1 < w ? r[x + 1] : kFar16) + 1;
+}
+
+void chessboard_sse2(const Image8& mask, const Rect& box, std::uint16_t* d) {
+  const int w = box.width, h = box.height, w8 = w & ~7;
+  const ScanConstants k;
+  const __m128i zero = _mm_setzero_si128();
+  // Forward: T = 0 on the silhouette, else min(up-left, up, up-right) + 1; then the scan.
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* m = mask.row(box.y + y) + box.x;
+    std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
+    const std::uint16_t* up = r - w;
+    int prev = kFar16;
+    for (int x = 0; x < w8; x += 8) {
+      const __m128i t = y > 0 ? min3_plus1(up, x, w, k) : k.far;
+      const __m128i bg = _mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(m + x)), zero);
+      const __m128i v = running_min<true>(_mm_and_si128(t, _mm_unpacklo_epi8(bg, bg)), prev, k);
+      store8(r + x, v);
+      prev = _mm_extract_epi16(v, 7);
+    }
+    for (int x = w8; x < w; ++x) {
+      const int t = y > 0 ? min3_plus1(up, x, w) : kFar16;
+      prev = m[x] ? 0 : std::min(std::min(t, prev + 1), static_cast<int>(kFar16));
+      r[x] = static_cast<std::uint16_t>(prev);
+    }
+  }
+  // Backward: min(self, min(down-left, down, down-right) + 1), then the scan from the right.
+  for (int y = h - 1; y >= 0; --y) {
+    std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
+    const std::uint16_t* dn = r + w;
+    const bool last = y + 1 == h;
+    int next = kFar16;
+    for (int x = w - 1; x >= w8; --x) {
+      const int t = last ? r[x] : std::min(static_cast<int>(r[x]), min3_plus1(dn, x, w));
+      next = std::min(t, next + 1);
+      r[x] = static_cast<std::uint16_t>(next);
+    }
+    for (int x = w8 - 8; x >= 0; x -= 8) {
+      const __m128i cur = load8(r + x);
+      const __m128i v = running_min<false>(last ? cur : _mm_min_epi16(cur, min3_plus1(dn, x, w, k)), next, k);
+      store8(r + x, v);
+      next = _mm_extract_epi16(v, 0);
+    }
+  }
+  // With any silhouette pixel in the box every pixel is within w + h of it; without one,
+  // every pixel is kFar16, which the contract spells 65535.
+  if (d[0] >= kFar16) std::fill(d, d + static_cast<std::size_t>(w) * h, static_cast<std::uint16_t>(kFar));
+}
+#endif
+
+}  // namespace
+
+void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uint16_t> out) {
+  if (!box_inside(mask, box)) return;
+  const int w = box.width, h = box.height;
+  if (out.size() < static_cast<std::size_t>(w) * h) return;
+#if defined(__SSE2__)
+  // Distances stay below max(w, h), far below the vector path's kFar16.
+  if (w < 0x7000 && h < 0x7000) return chessboard_sse2(mask, box, out.data());
+#endif
+  chessboard_scalar(mask, box, out.data());
 }
 
 void resize_bilinear(std::span<const std::uint16_t> src, int w, int h, std::span<float> dst, int dw,
