@@ -182,9 +182,20 @@ int Matcher::score_candidates(std::span<const std::uint32_t> candidates, Score m
   const std::size_t nc = candidates.size();
   Score best = -kScoreOne - 1;
   int lead = -1;
+  // The graph's images are far larger than the caches: ask for the next ones early.
+  constexpr std::size_t kAhead = 4;
+  const int coarse_bytes = static_cast<int>(coarse_.size() * sizeof(std::uint16_t));
+  auto prefetch = [](const void* p, int bytes) {
+    for (int o = 0; o < bytes; o += 64) __builtin_prefetch(static_cast<const char*>(p) + o);
+  };
   if (nc > 1 && bound_.size() >= nc) {
     double top = 0;
     for (std::size_t i = 0; i < nc; ++i) {
+      if (i + kAhead < nc) {
+        const int ahead = static_cast<int>(candidates[i + kAhead]);
+        prefetch(g_.coarse(ahead), coarse_bytes);
+        prefetch(&g_.stats(ahead), static_cast<int>(sizeof(NodeStats)));
+      }
       const double b = upper_bound(static_cast<int>(candidates[i]));
       bound_[i] = b;
       if (lead < 0 || b > top) top = b, lead = static_cast<int>(i);
@@ -194,9 +205,13 @@ int Matcher::score_candidates(std::span<const std::uint32_t> candidates, Score m
   if (lead >= 0) best = lead_score = score(static_cast<int>(candidates[static_cast<std::size_t>(lead)]));
   int m = 0;
   std::uint64_t rejected = 0;
+  std::size_t next = 0;  // candidates before this one have had their images asked for
   for (std::size_t i = 0; i < nc; ++i) {
     const std::uint32_t c = candidates[i];
     const int node = static_cast<int>(c);
+    if (lead >= 0)
+      for (next = std::max(next, i + 1); next < nc && next <= i + 2 * kAhead; ++next)
+        if (bound_[next] >= static_cast<double>(best) - margin) prefetch(g_.image(static_cast<int>(candidates[next])), n_);
     Score s;
     if (static_cast<int>(i) == lead) {
       s = lead_score;
