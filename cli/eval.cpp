@@ -75,6 +75,7 @@ struct EvalArgs {
   bool no_twins = false;
   int head_weight = AppearanceOptions{}.head_weight;
   bool excess_cost = false;
+  bool assume_facing = false;
 };
 
 int run_eval(const EvalArgs& a) {
@@ -109,6 +110,7 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.appearance.head_weight = a.head_weight;
   opt.tracker.appearance.excess_cost = a.excess_cost;
   opt.tracker.twins = !a.no_twins;
+  opt.tracker.open_heading = !a.assume_facing;
   std::string err;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
   if (!err.empty()) return fail(err);
@@ -155,6 +157,8 @@ Command add_eval(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 8));
   cmd->add_flag("--excess-cost", a->excess_cost, "Cost a colour sample by how much worse its label's class explains it than the best class");
+  cmd->add_flag("--assume-facing", a->assume_facing,
+                "Start from the T-pose facing the camera instead of leaving the heading open until the colours decide it");
   return {cmd, [a] { return run_eval(*a); }};
 }
 

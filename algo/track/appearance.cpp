@@ -12,8 +12,9 @@ namespace {
 constexpr int kFacingSamples = 8;
 }  // namespace
 
-AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt)
+AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, std::span<const std::uint8_t> heading)
     : g_(g),
+      heading_(heading),
       opt_(opt),
       gw_(g.canonical().width / kColourStep),
       gh_(g.canonical().height / kColourStep),
@@ -39,12 +40,11 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
     std::fill(valid_.begin(), valid_.end(), std::uint8_t{0});
     return;
   }
-  // The face is skin: until the face itself has been seen, it is costed against the forearms.
-  const ClassStat& face = cls_[static_cast<std::size_t>(AppearanceClass::Face)];
-  const ClassStat& skin = cls_[static_cast<std::size_t>(AppearanceClass::Skin)];
+  // The face is skin: it is costed against the hands and forearms, whose colour is learned
+  // whichever way the person faces (learn()), never from pixels only a heading calls face.
   std::array<const ClassStat*, kAppearanceClassCount> ref{};
   for (int c = 0; c < kAppearanceClassCount; ++c) ref[static_cast<std::size_t>(c)] = &cls_[static_cast<std::size_t>(c)];
-  if (face.frames == 0 && skin.frames > 0) ref[static_cast<std::size_t>(AppearanceClass::Face)] = &skin;
+  ref[static_cast<std::size_t>(AppearanceClass::Face)] = &cls_[static_cast<std::size_t>(AppearanceClass::Skin)];
   const ClassStat& hair = cls_[static_cast<std::size_t>(AppearanceClass::Hair)];
   const ClassStat& skin_ref = *ref[static_cast<std::size_t>(AppearanceClass::Face)];
   facing_ = opt_.facing_weight > 0 && hair.frames > 0 && skin_ref.frames > 0;
@@ -53,13 +53,7 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
     valid_[static_cast<std::size_t>(s)] = x[3];
     std::uint8_t* cost = cost_.data() + static_cast<std::size_t>(s) * kAppearanceClassCount;
     cost[0] = 0;
-    if (facing_) {
-      auto dist = [&](const ClassStat& st) {
-        return std::abs((x[0] << 8) - st.mean[0]) / 2 + std::abs((x[1] << 8) - st.mean[1]) +
-               std::abs((x[2] << 8) - st.mean[2]);
-      };
-      skin_[static_cast<std::size_t>(s)] = dist(skin_ref) < dist(hair) ? 1 : 0;
-    }
+    int best_class = 0, best_d = 0;
     for (int c = 1; c < kAppearanceClassCount; ++c) {
       const ClassStat& st = *ref[static_cast<std::size_t>(c)];
       if (st.frames == 0) {
@@ -68,7 +62,16 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
       }
       const int d = std::abs((x[0] << 8) - st.mean[0]) / 2 + std::abs((x[1] << 8) - st.mean[1]) +
                     std::abs((x[2] << 8) - st.mean[2]);
+      if (best_class == 0 || d < best_d) best_class = c, best_d = d;
       cost[c] = static_cast<std::uint8_t>(std::min(255, (d * 255 / opt_.tolerance) >> 8));
+    }
+    // The facing cue calls a sample skin or hair only when that is the learned colour nearest to
+    // it (a sample nearer the shirt or the trousers says nothing about which way the head faces).
+    if (facing_) {
+      const auto bc = static_cast<AppearanceClass>(best_class);
+      skin_[static_cast<std::size_t>(s)] = bc == AppearanceClass::Face || bc == AppearanceClass::Skin ? 1
+                                           : bc == AppearanceClass::Hair                            ? 0
+                                                                                                    : 2;
     }
     // excess_cost: the evidence against a label is how much worse its class explains the sample
     // than the class that explains it best.
@@ -89,7 +92,8 @@ Score AppearanceModel::penalty(int node) const noexcept {
     const int label = (s & 1 ? parts[s / 2] >> 4 : parts[s / 2]) & 15;
     if (label == 0) continue;
     const int c = class_lut_[static_cast<std::size_t>(label)];
-    if (facing_ && (label == static_cast<int>(PartLabel::Face) || label == static_cast<int>(PartLabel::Hair))) {
+    if (facing_ && (label == static_cast<int>(PartLabel::Face) || label == static_cast<int>(PartLabel::Hair)) &&
+        skin_[static_cast<std::size_t>(s)] != 2) {
       ++head;
       wrong += skin_[static_cast<std::size_t>(s)] != (label == static_cast<int>(PartLabel::Face));
     }
@@ -106,7 +110,12 @@ Score AppearanceModel::penalty(int node) const noexcept {
 void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noexcept {
   if (!g_.has_parts() || samples.size() < static_cast<std::size_t>(4 * samples_)) return;
   const std::uint8_t* a = g_.parts(node);
-  const std::uint8_t* b = g_.parts(static_cast<int>(g_.mirror_twin(node)));
+  const int twin = static_cast<int>(g_.mirror_twin(node));
+  const std::uint8_t* b = g_.parts(twin);
+  // Hair is learned only where a posture and its twin facing the other way both show hair (the
+  // top of the head); a twin that does not face the other way cannot tell which it is.
+  const bool opposite = !heading_.empty() && HeadingCost::flipped(heading_[static_cast<std::size_t>(node)],
+                                                                  heading_[static_cast<std::size_t>(twin)]);
   std::array<std::int64_t, kAppearanceClassCount * 3> sum{};
   std::array<std::int32_t, kAppearanceClassCount> count{};
   for (int s = 0; s < samples_; ++s) {
@@ -115,7 +124,8 @@ void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noe
     const int sh = s & 1 ? 4 : 0;
     const int ca = class_lut_[static_cast<std::size_t>((a[s / 2] >> sh) & 15)];
     const int cb = class_lut_[static_cast<std::size_t>((b[s / 2] >> sh) & 15)];
-    if (ca == 0 || ca != cb) continue;
+    if (ca == 0 || ca != cb || ca == static_cast<int>(AppearanceClass::Face)) continue;
+    if (ca == static_cast<int>(AppearanceClass::Hair) && !opposite) continue;
     for (int k = 0; k < 3; ++k) sum[static_cast<std::size_t>(3 * ca + k)] += x[k];
     ++count[static_cast<std::size_t>(ca)];
   }

@@ -7,7 +7,12 @@
 // shoes; left and right share one). It learns only from confidently matched committed frames,
 // and only at pixels where the committed node and its mirror twin (the posture with the same
 // silhouette, facing the other way) agree on the class: the pixels whose class does not
-// depend on the heading. A wrong heading therefore cannot teach it wrong face or hair colours.
+// depend on the heading. The face is never learned on its own: it is skin, costed against the
+// hands and forearms (which every heading calls skin); hair only where the twin really faces
+// the other way (the top of the head). Where a node's twin does not face the other way (the
+// graph has no such posture) the two agree on face pixels too, and before this rule a person
+// facing away taught the face class her hair (held-out 07_01, issue 9 note). A wrong heading
+// therefore cannot teach it wrong face or hair colours.
 // The first `warmup` such frames set the statistics; later frames move them by 2^-rate_shift.
 // Fixed point throughout; no allocation after construction.
 #include <array>
@@ -17,6 +22,7 @@
 
 #include "algo/graph/graph.h"
 #include "algo/match/matcher.h"
+#include "algo/track/path.h"
 
 namespace posegraph {
 
@@ -50,7 +56,9 @@ struct AppearanceOptions {
 
 class AppearanceModel {
  public:
-  AppearanceModel(const Graph& g, const AppearanceOptions& opt);
+  // `heading`: per node, 1/256 turns (path.h, HeadingCost), kept by the caller; empty: no
+  // node's twin counts as facing the other way (hair is then never learned).
+  AppearanceModel(const Graph& g, const AppearanceOptions& opt, std::span<const std::uint8_t> heading = {});
   void reset() noexcept;
   bool ready() const noexcept { return frames_ >= opt_.warmup && on() && g_.has_parts(); }
   bool on() const noexcept { return opt_.weight > 0 || opt_.facing_weight > 0; }
@@ -73,6 +81,7 @@ class AppearanceModel {
 
  private:
   const Graph& g_;
+  std::span<const std::uint8_t> heading_;
   AppearanceOptions opt_;
   int gw_, gh_, samples_;
   int frames_ = 0;

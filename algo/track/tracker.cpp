@@ -27,7 +27,8 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       matcher_(g),
       selector_(g.node_count(), std::max(0, opt.lag) + 1, g.node_count(),
                 static_cast<std::size_t>(g.node_count()) + g.adjacency().size()),
-      app_(g, opt.appearance),
+      heading_(static_cast<std::size_t>(n_)),
+      app_(g, opt.appearance, heading_),
       ring_(static_cast<std::size_t>(lag_ + 1)),
       cand_(static_cast<std::size_t>(n_)),
       seeds_(static_cast<std::size_t>(n_)),
@@ -38,8 +39,7 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       views_(static_cast<std::size_t>(lag_ + 1)),
       view_ids_(static_cast<std::size_t>(lag_ + 1)),
       path_(static_cast<std::size_t>(lag_ + 1)),
-      ends_(static_cast<std::size_t>(n_)),
-      heading_(static_cast<std::size_t>(n_)) {
+      ends_(static_cast<std::size_t>(n_)) {
   const std::vector<int> major = major_joints(g.skeleton());
   for (int v = 0; v < n_; ++v) heading_[static_cast<std::size_t>(v)] = posture_heading_256(g.skeleton(), major, g.positions(v));
   for (Slot& s : ring_) {
@@ -55,6 +55,7 @@ void Tracker::reset(int node) noexcept {
   head_ = filled_ = 0;
   low_run_ = research_left_ = no_person_run_ = 0;
   free_start_ = false;
+  heading_open_ = opt_.open_heading && opt_.twins && app_.on() && g_.has_parts();
   app_.reset();
   seeds_[0] = static_cast<std::uint32_t>(committed_);
   ends_[0] = {0, static_cast<std::uint32_t>(committed_)};
@@ -204,14 +205,17 @@ bool Tracker::commit(TrackOutput& out) noexcept {
   }
   const std::span<const std::span<const Scored>> frames{views_.data(), static_cast<std::size_t>(filled_)};
   const PathResult r = selector_.best_path(
-      adj_, (free_start_ || opt_.mode == TrackMode::Global) ? -1 : committed_, frames, path_,
+      adj_, (free_start_ || heading_open_ || opt_.mode == TrackMode::Global) ? -1 : committed_, frames, path_,
       HeadingCost{heading_, opt_.mode == TrackMode::Global ? Score{0} : opt_.turn_cost},
       {view_ids_.data(), static_cast<std::size_t>(filled_)});
   const Slot& first = slot(0);
   out.frame = first.frame;
-  out.jumped = r.restarts > 0 && !free_start_;
+  out.jumped = r.restarts > 0 && !free_start_ && !heading_open_;
   counters_.restarts += static_cast<std::uint64_t>(r.restarts);
   free_start_ = false;
+  // The window was scored with the colours (the model was ready when its newest frame came):
+  // this commit's path chose the heading, and later ones follow from it.
+  if (heading_open_ && app_.ready() && slot(0).penalised) heading_open_ = false;
   if (r.valid) {
     committed_ = static_cast<int>(path_[0]);
     // Seeds: the best path ends at the newest frame.

@@ -42,6 +42,12 @@ struct TrackerOptions {
   // differ by more than 90 degrees, e.g. to a twin): the frames must support the turn by
   // this much more in total, over up to lag + 1 frames (path.h, HeadingCost).
   Score turn_cost = kScoreOne / 4;
+  // Start-up: which way the person faces is not assumed. While the appearance model is not
+  // ready, the path may start at either heading (both are among the candidates: the twins), and
+  // turning costs nothing at the start; the first commit with the model ready decides the
+  // heading from the colours of the whole window (face and hands share skin colour, hair
+  // differs). Has effect only with the appearance cue on.
+  bool open_heading = true;
   AppearanceOptions appearance;      // the live colour model (weight 0: silhouette only)
 };
 
@@ -102,6 +108,7 @@ class Tracker {
   int n_, lag_;
   Matcher matcher_;
   PathSelector selector_;
+  std::vector<std::uint8_t> heading_;  // per node, 1/256 turns (HeadingCost); before app_, which reads it
   AppearanceModel app_;
   std::vector<Slot> ring_;
   int head_ = 0, filled_ = 0;
@@ -109,6 +116,7 @@ class Tracker {
   int committed_ = 0;
   int low_run_ = 0, research_left_ = 0, no_person_run_ = 0;
   bool free_start_ = false;
+  bool heading_open_ = false;  // start-up: the heading is not decided yet (open_heading)
   std::vector<std::uint32_t> cand_, seeds_, frontier_, next_frontier_;
   std::vector<std::uint32_t> mark_;
   std::vector<std::uint64_t> cand_bits_;  // this frame's candidates, one bit per node
@@ -118,7 +126,6 @@ class Tracker {
   std::vector<std::int64_t> view_ids_;  // the window's frame numbers (PathSelector's ids)
   std::vector<std::uint32_t> path_;
   std::vector<std::pair<std::int64_t, std::uint32_t>> ends_;
-  std::vector<std::uint8_t> heading_;  // per node, 1/256 turns (HeadingCost)
   TrackerCounters counters_;
 };
 
