@@ -69,12 +69,13 @@ struct EvalArgs {
   int lag = 12;
   double fps = 30;
   bool no_full = false;
-  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = score_to_double(AppearanceOptions{}.weight), facing = 0,
+  double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = score_to_double(AppearanceOptions{}.weight),
+         facing = score_to_double(AppearanceOptions{}.facing_weight),
          turn_cost = score_to_double(TrackerOptions{}.turn_cost);
   unsigned colours = 0;
   bool no_twins = false;
   int head_weight = AppearanceOptions{}.head_weight;
-  bool excess_cost = false;
+  bool excess_cost = AppearanceOptions{}.excess_cost;
   bool assume_facing = false;
 };
 
@@ -156,7 +157,9 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--head-weight", a->head_weight, "How many times the colour cue counts the head's samples")
       ->capture_default_str()
       ->check(CLI::Range(0, 8));
-  cmd->add_flag("--excess-cost", a->excess_cost, "Cost a colour sample by how much worse its label's class explains it than the best class");
+  cmd->add_flag("--excess-cost,!--no-excess-cost", a->excess_cost,
+                "Cost a colour sample by how much worse its label's class explains it than the best class (the default; "
+                "--no-excess-cost: by its distance to its label's class)");
   cmd->add_flag("--assume-facing", a->assume_facing,
                 "Start from the T-pose facing the camera instead of leaving the heading open until the colours decide it");
   return {cmd, [a] { return run_eval(*a); }};

@@ -37,7 +37,7 @@ struct DaemonConfig {
   double lost_threshold = 0.85;
   int lost_frames = 8;
   int queue_depth = 4;
-  double colour_weight = 0.0;  // the live colour cue against heading flips (0: silhouette only)
+  double colour_weight = 1.0;  // the live colour cue against heading flips (0: silhouette only)
   double turn_cost = 0.25;     // what a step that turns the heading round costs the path
 
   bool modbus_enabled = true;

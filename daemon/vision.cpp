@@ -26,6 +26,7 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
   po.tracker.lost_score = static_cast<Score>(std::lround(cfg.lost_threshold * kScoreOne));
   po.tracker.lost_frames = cfg.lost_frames;
   po.tracker.appearance.weight = static_cast<Score>(std::lround(cfg.colour_weight * kScoreOne));
+  if (cfg.colour_weight == 0) po.tracker.appearance.facing_weight = 0;  // colour off: silhouette only
   po.tracker.turn_cost = static_cast<Score>(std::lround(cfg.turn_cost * kScoreOne));
   return po;
 }

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "algo/offline/evaluate.h"
+#include "paper_build.h"
 #include "test_support.h"
 
 using namespace posegraph;
@@ -38,7 +39,7 @@ const Built& built() {
       EXPECT_TRUE(m.ok()) << m.error();
       if (m) train.push_back(std::move(m).value());
     }
-    auto g = build_graph(train, CameraModel{}, BuildOptions{}, {}, &r.report, &r.node_float);
+    auto g = build_graph(train, CameraModel{}, test::paper_build_options(), {}, &r.report, &r.node_float);
     EXPECT_TRUE(g.ok()) << g.error();
     if (g) r.graph = std::move(g).value();
     return r;

@@ -27,31 +27,31 @@
 namespace posegraph {
 
 struct AppearanceOptions {
-  // Penalty weight (Q15; 0: appearance off). Off by default: on the project's own renders
-  // (test_cmu, subject 08 in the graph's colours) weight 1 makes the path worse (93.5 mm, 1.88 x
-  // the oracle, against 84.4 mm, 1.70 x without, in posegraph eval); the cause is the head
-  // weighting (head_weight below).
-  Score weight = 0;
+  // Penalty weight (Q15; 0: appearance off). On by default since issue 9's start-up rule
+  // (TrackerOptions::open_heading) and the skin/hair learning rule: chosen with head_weight,
+  // excess_cost and facing_weight on the tuning split (06_01, 06_10, 06_14; issue 9 note).
+  Score weight = kScoreOne;
   // Head (face, hair) samples count this many times. 4 lets the head tell front from back, but
   // makes the cue match the head's own turn between postures, which the body does not follow:
   // on subject 08 in the graph's colours, weights 4/2/1/0 give 93.5/87.2/85.7/88.1 mm (84.4 off).
-  // With 1 (and excess_cost) subject 08 is 84.1 mm, but the held-out person who starts facing
-  // away is not turned round (issue 9 note), so the default stays 4.
-  int head_weight = 4;
+  // Front from back is told by the facing cue (facing_weight) instead.
+  int head_weight = 1;
   // A sample's cost under a label is how much worse its class explains the colour than the
   // class that explains it best (colours no class fits, or two classes share, are then no
   // evidence), instead of its distance to the label's class.
-  bool excess_cost = false;
+  bool excess_cost = true;
   int warmup = 5;            // confident frames before the model is used
   int rate_shift = 5;        // refresh rate 1/32 per confident frame after the warm-up
   int tolerance = 48;        // colour distance (|dY|/2 + |dCb| + |dCr|) that costs the most
-  // The facing cue: under a node's head labels (face, hair), each live sample is called skin
-  // or hair, whichever learned colour is nearer (face, else the forearms' skin; hair); the
-  // samples called wrongly over max(head samples, 8), times this weight (Q15), add to the
-  // penalty. It does not depend
-  // on how well other colours match, so it tells front from back on its own. Off by default:
-  // on the tuning split (06_01, 06_10, 06_14) it did not help beside the turn cost (issue 9 note).
-  Score facing_weight = 0;
+  // The facing cue: under a node's head labels (face, hair), each live sample whose nearest
+  // learned colour is skin (hands, forearms) or hair is called so; the samples called wrongly
+  // over max(called head samples, 8), times this weight (Q15), add to the penalty. It does not
+  // depend on how well other colours match, so it tells front from back on its own (a face is
+  // skin like the hands, hair is not). Tuning split (06_01, 06_10, 06_14; path mm, own colours /
+  // other person as recorded, facing away, turning; issue 9 note): 0: 97.5/103.8/94.5/99.9,
+  // 0.25: 95.2/96.9/100.9/101.0 (heading wrong 0.4 % in all four), 0.5: 98.3/98.5/102.2/103.3,
+  // 1: 105.6/119.7/115.6/125.8.
+  Score facing_weight = kScoreOne / 4;
 };
 
 class AppearanceModel {
