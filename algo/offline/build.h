@@ -20,8 +20,8 @@ struct BuildOptions {
   double fps = 30;              // postures are sampled at this rate (<= 0: every frame)
   // Defaults: about 4,700 nodes from the CMU clips with a bounded degree (issue 9: against the
   // paper's 0.55 m with every edge within 1.2 m, ~1,450 nodes, the held-out path error fell from
-  // 214 to 147 mm without colour and from 161 to 128 mm with it; a frame costs about 17 % more
-  // than on the 1,456-node graph; docs/method-notes.md, issue 9 note).
+  // 214 to 147 mm without colour; with the colour defaults it is 128 mm; a frame costs about
+  // 17 % more than on the 1,456-node graph; docs/method-notes.md, issue 9 note).
   double node_threshold = 0.25;  // metres, over the whole posture vector
   double edge_threshold = 1.2;
   int max_degree = 16;  // > 0: the k nearest within the edge threshold plus temporal edges; 0: all
