@@ -8,7 +8,8 @@
 //
 // The daemon is the real one (capture, vision and Modbus threads) on a MockCamera and the
 // system clock; the graph is built from the generated motions, or from the CMU clips when
-// ../shared/mocap/train (or $POSEGRAPH_MOCAP_DIR) is there (about 1,450 nodes).
+// ../shared/mocap/train (or $POSEGRAPH_MOCAP_DIR) is there (BuildOptions' defaults: about
+// 5,700 nodes).
 #include <modbus/modbus.h>
 
 #include <algorithm>

@@ -13,8 +13,8 @@
 // FRAMES.raw is N frames of BGR24 640x480, 921,600 bytes each, back to back, no header.
 // The matcher kernel is the process default ($POSEGRAPH_MATCHER_KERNEL, else the fastest).
 //
-// --make builds ~1,400 nodes from the CMU clips in $POSEGRAPH_MOCAP_DIR (or ../shared/mocap/
-// train next to the source tree; subject 08 held out, BuildOptions defaults), else from
+// --make builds a graph (BuildOptions defaults) from the CMU clips in $POSEGRAPH_MOCAP_DIR (or
+// ../shared/mocap/train next to the source tree; subject 08 held out), else from
 // generated motions (generate_training_set(4, 5), node threshold 0.25, edge 0.6). The frames are
 // generate_demo_motion({}) every 4th frame (30 fps), on the green screen (cycling through the
 // clip if N needs more).

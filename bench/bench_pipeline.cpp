@@ -1,10 +1,12 @@
-// Per-frame processing from a decoded 640x480 frame to a pose, stage by stage, on a graph of
-// about 1,400 nodes. Image decoding is excluded (frames are rendered into memory first).
+// Per-frame processing from a decoded 640x480 frame to a pose, stage by stage, on a graph built
+// with BuildOptions' defaults (about 5,700 nodes from the CMU clips). Image decoding is
+// excluded (frames are rendered into memory first).
 //
 //   ./build/bench/bench_pipeline --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
 // Graph: built at start-up from the CMU clips in $POSEGRAPH_MOCAP_DIR (or ../shared/mocap/train)
-// at ~1,400 nodes, else from generated motions (fewer nodes; the figure printed says how many).
+// with the default settings, else from generated motions (fewer nodes; the figure printed
+// says how many).
 // $POSEGRAPH_BENCH_GRAPHS (graph files separated by ':') adds BM_FramePipelineGraph/NAME: the
 // whole frame on each of those graphs, with and without the colour cues, in the same run
 // (the cost-against-density table of issue 9).
@@ -224,7 +226,7 @@ void BM_FramePipeline(benchmark::State& st) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = static_cast<int>(st.range(0));
-  po.tracker.appearance.weight = st.range(1) ? kScoreOne : 0;  // the colour cue (off by default)
+  if (!st.range(1)) po.tracker.appearance.weight = po.tracker.appearance.facing_weight = 0;  // colour cue off
   po.tracker.twins = st.range(2) != 0;
   if (!po.tracker.twins) po.tracker.turn_cost = 0;
   FramePipeline p(f.graph, po);
@@ -247,8 +249,12 @@ void frame_pipeline_on(benchmark::State& st, const Graph& g, bool cues) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = 12;
-  if (cues) po.tracker.appearance.weight = kScoreOne;  // the colour cue (off by default)
-  else po.tracker.twins = false, po.tracker.turn_cost = 0;
+  // cues: the tracker's defaults (twins, colour and facing cues, turn cost); otherwise the
+  // silhouette alone, as before issue 9.
+  if (!cues) {
+    po.tracker.appearance.weight = po.tracker.appearance.facing_weight = 0;
+    po.tracker.twins = false, po.tracker.turn_cost = 0;
+  }
   FramePipeline p(g, po);
   TrackOutput o;
   std::size_t i = 0;
