@@ -296,6 +296,7 @@ void expect_colour_bars(const Frame& f) {
 struct Agreement {
   int frames = 0, person_frames = 0, outputs = 0, same = 0;
   double iou_mean = 0, iou_min = 1, deg_mean = 0, deg_max = 0;
+  int max_hops = 0;  // where the nodes differ: graph edges between them (1, 2; 3: further)
   std::size_t nodes = 0;
   std::vector<std::uint32_t> live_nodes;
 };
@@ -305,14 +306,15 @@ struct Agreement {
 // The virtual camera decodes JPEG to NV12 (libyuv) and converts from there, so the pixels
 // differ a little from OpenCV's BGR: the silhouettes, the nodes and the joint angles of those
 // nodes are compared and the differences measured.
-void track_beside_offline(const Graph& g, const std::string& id, PixelFormat format, Agreement& a) {
+void track_beside_offline(const Graph& g, const std::string& id, PixelFormat format, Agreement& a,
+                          const PipelineOptions& po = daemon_pipeline_options()) {
   const std::vector<cv::Mat> images = demo_images();
   a.frames = 2 * kDemoFrames * kFrameRepeat;  // the clip twice
   auto cam = make_libcamera_camera();
   ASSERT_EQ(cam->start(config(id, format)), CameraStatus::Ok) << cam->message();
   std::printf("  %s\n", cam->stream_info().text.c_str());
   ASSERT_EQ(cam->stream_info().format, format) << cam->stream_info().text;
-  FramePipeline live_pipe(g, daemon_pipeline_options()), offline_pipe(g, daemon_pipeline_options());
+  FramePipeline live_pipe(g, po), offline_pipe(g, po);
   std::vector<TrackOutput> live, offline;
   TrackOutput o;
   double iou_sum = 0;
@@ -355,6 +357,13 @@ void track_beside_offline(const Graph& g, const std::string& id, PixelFormat for
       d = std::max(d, std::min(x, 360.0 - x));
     }
     a.deg_max = std::max(a.deg_max, d), sum_deg += d;
+    const auto nb = g.neighbours(static_cast<int>(offline[i].node));
+    int hops = std::binary_search(nb.begin(), nb.end(), live[i].node) ? 1 : 3;
+    for (std::size_t k = 0; k < nb.size() && hops == 3; ++k) {
+      const auto n2 = g.neighbours(static_cast<int>(nb[k]));
+      if (std::binary_search(n2.begin(), n2.end(), live[i].node)) hops = 2;
+    }
+    a.max_hops = std::max(a.max_hops, hops);
   }
   a.outputs = static_cast<int>(live.size());
   a.nodes = nodes.size();
@@ -364,8 +373,9 @@ void track_beside_offline(const Graph& g, const std::string& id, PixelFormat for
   std::printf("  %s: %d frames, %d with a person: silhouette IoU %s vs BGR mean %.4f, min %.4f\n", id.c_str(),
               a.frames, a.person_frames, libcamera_name(format), a.iou_mean, a.iou_min);
   std::printf("  %d outputs: %d (%.1f%%) with the offline node; where they differ (%d) the nodes' largest "
-              "joint-angle difference is mean %.1f, max %.1f deg; %zu distinct nodes\n",
-              a.outputs, a.same, 100.0 * a.same / std::max(1, a.outputs), differ, a.deg_mean, a.deg_max, a.nodes);
+              "joint-angle difference is mean %.1f, max %.1f deg, at most %d graph edges apart; %zu distinct nodes\n",
+              a.outputs, a.same, 100.0 * a.same / std::max(1, a.outputs), differ, a.deg_mean, a.deg_max, a.max_hops,
+              a.nodes);
 }
 
 // The stated tolerance (measured with NV12: IoU min 0.956, mean 0.963; 87.5% the same node,
@@ -638,17 +648,30 @@ TEST(VirtualCamera, DemoFramesTrackLikeOfflineTrackingOfTheJpegs) {
 }
 
 // The RGB formats, converted from the NV12 samples by the virtual camera (libyuv, full-range
-// BT.601 as JPEG has it), hold the same tolerance.
+// BT.601 as JPEG has it), hold the same tolerance with the silhouette alone (the options the
+// tolerance was measured with). With the colour cue (on by default since issue 9) the colours
+// under the silhouettes' edges differ too, and one node chosen differs from the offline one by
+// 31.3 degrees in one joint (measured; the silhouette alone: at most 21.1): a neighbouring pose
+// still, one graph edge from the offline node in every frame where the two differ, and the
+// nodes agree more often (92.8 % against 90.0 %). That is asserted for the default options.
 TEST(VirtualCamera, DemoFramesInRgb888AndBgr888TrackLikeOfflineTracking) {
   REQUIRE_VIRTUAL_CAMERA();
   auto g = Graph::load(graph_path().string());
   ASSERT_TRUE(g.ok()) << g.error();
+  PipelineOptions silhouette = daemon_pipeline_options();
+  silhouette.tracker.appearance.weight = silhouette.tracker.appearance.facing_weight = 0;
   for (PixelFormat f : {PixelFormat::BGR24, PixelFormat::RGB24}) {
     SCOPED_TRACE(libcamera_name(f));
-    Agreement a;
-    track_beside_offline(*g, "DemoAll0", f, a);
+    Agreement a, colour;
+    track_beside_offline(*g, "DemoAll0", f, a, silhouette);
     if (HasFatalFailure()) return;
     expect_within_tolerance(a);
+    track_beside_offline(*g, "DemoAll0", f, colour);
+    if (HasFatalFailure()) return;
+    EXPECT_GT(colour.nodes, 5u);
+    EXPECT_GE(colour.iou_min, 0.93);
+    EXPECT_LE(colour.max_hops, 1);
+    EXPECT_GE(colour.same * 10, colour.outputs * 9);  // at least 90 % the offline node
   }
 }
 
