@@ -184,6 +184,7 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   rowsum_.resize(static_cast<std::size_t>(3 * w_ + 8));
   bu_.resize(blocks);
   bv_.resize(blocks);
+  terms_.assign(blocks, 0);
   ignore_.assign(blocks, 0);
   const std::size_t ncx = static_cast<std::size_t>((cw_ + 1) / 2), ncy = static_cast<std::size_t>((ch_ + 1) / 2);
   cell_.resize(ncx * ncy + 1);
@@ -1127,22 +1128,32 @@ std::int32_t Segmenter::holes(std::int32_t nk, const Box& box, int /*max_hole*/)
 
 // The blocks around block (bx, by) (itself included, row by row) with their planes' index and
 // mean luma: what pixel_class() chooses the chroma of an edge pixel from.
-void Segmenter::neighbours(int bx, int by, Neighbours& nb) const noexcept {
+// The chroma terms depend on the planes only, so each block's are made once per frame (terms_)
+// although up to nine edge blocks read them.
+void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
   nb.bx = bx, nb.by = by, nb.n = 0;
   nb.bi = plane_index(bx, by);
   nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
+  const std::uint64_t stamp = static_cast<std::uint64_t>(stamp_) << 32;
   for (int dy = -1; dy <= 1; ++dy)
     for (int dx = -1; dx <= 1; ++dx) {
       const int nx = bx + dx, ny = by + dy;
       if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
       const std::size_t j = plane_index(nx, ny);
       nb.j[nb.n] = j, nb.y[nb.n] = by_[j], nb.x2[nb.n] = 2 * nx, nb.y2[nb.n] = 2 * ny;
-      const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
-      const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
-      nb.along[nb.n] = along;
-      nb.hue[nb.n] = static_cast<std::uint8_t>((perp * 256 > tan2_ * along + (6 << 16)) |
-                                               (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
-                                               (perp * 256 <= tan2_ * along) << 2);
+      std::uint64_t t = terms_[j];
+      if ((t & ~std::uint64_t{0xffffffff}) != stamp) {
+        const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
+        const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
+        const std::int32_t hue = (perp * 256 > tan2_ * along + (6 << 16)) |
+                                 (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
+                                 (perp * 256 <= tan2_ * along) << 2;
+        t = stamp | static_cast<std::uint32_t>(along * 8 + hue);
+        terms_[j] = t;
+      }
+      const std::int32_t packed = static_cast<std::int32_t>(static_cast<std::uint32_t>(t));
+      nb.along[nb.n] = packed >> 3;  // |along| < 2^16
+      nb.hue[nb.n] = static_cast<std::uint8_t>(packed & 7);
       ++nb.n;
     }
   nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
@@ -1271,6 +1282,10 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     const std::int32_t root = parent_[g];
     if (border_[root] || area_[root] > max_hole) continue;
     std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 1, gaps_[g].x1 - gaps_[g].x0 + 1);
+  }
+  if (++stamp_ == 0) {  // every 2^32 frames: no term is of this frame
+    std::fill(terms_.begin(), terms_.end(), 0);
+    stamp_ = 1;
   }
   std::uint8_t* m = out.mask.data.data();
   const std::uint8_t* cls = tmp_.data();  // the blocks' classes (classify_blocks())

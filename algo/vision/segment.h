@@ -147,7 +147,7 @@ class Segmenter {
     int b[3], f[3];
   };
   static constexpr int kMixReach = 8;
-  void neighbours(int bx, int by, Neighbours& nb) const noexcept;
+  void neighbours(int bx, int by, Neighbours& nb) noexcept;
   void mix_ends(Neighbours& nb) const noexcept;
   int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept;
   int key_class(int y, int u, int v) const noexcept;
@@ -172,6 +172,10 @@ class Segmenter {
     std::int32_t y, x0, x1, step;  // cells x0, x0 + step, ... <= x1 of cell row y
   };
   std::vector<WatchRun> watch_;  // cells (row order) sampled outside the region: estimate_screen()'s
+  // Per frame, per block planes j: the key's chroma terms (Neighbours::along * 8 + hue) in the low
+  // 32 bits, made by neighbours() on first use in the frame whose stamp_ is in the high 32 bits.
+  std::vector<std::uint64_t> terms_;
+  std::uint32_t stamp_ = 0;
   std::uint64_t recip_[256] = {};           // plate: 2^32 / max(py - 16, 4) + 1 (exact division)
   // The planes of block (bx, by): its own, or its cell's sample when the cell was uniform.
   std::size_t plane_index(int bx, int by) const noexcept {
