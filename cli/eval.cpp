@@ -64,7 +64,7 @@ std::vector<ClipEval> eval_parallel(const Graph& g, const std::vector<Motion>& c
 namespace {
 
 struct EvalArgs {
-  std::string graph, camera;
+  std::string graph, camera, trace;
   std::vector<std::string> bvh, exclude;
   int lag = 12;
   double fps = 30;
@@ -78,6 +78,25 @@ struct EvalArgs {
   bool excess_cost = AppearanceOptions{}.excess_cost;
   bool assume_facing = false;
 };
+
+// One row per clip and frame; written to a temporary file and renamed.
+int write_trace(const std::string& path, const std::vector<ClipEval>& rows) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) return fail(tmp + ": cannot create");
+  std::fprintf(f, "clip,frame,node,truth_heading,path_heading,heading_wrong,path_mm,single_mm,oracle_mm,swap_mm\n");
+  for (const auto& r : rows)
+    for (std::size_t i = 0; i < r.trace.size(); ++i) {
+      const EvalFrame& e = r.trace[i];
+      std::fprintf(f, "%s,%zu,%u,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f\n", r.name.c_str(), i, e.node, e.truth_heading,
+                   e.path_heading, e.heading_wrong ? 1 : 0, e.path_mm, e.single_mm, e.oracle_mm, e.swap_mm);
+    }
+  if (std::fclose(f) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return fail(path + ": cannot write");
+  }
+  return 0;
+}
 
 int run_eval(const EvalArgs& a) {
   auto g = Graph::load(a.graph);
@@ -112,9 +131,11 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.appearance.excess_cost = a.excess_cost;
   opt.tracker.twins = !a.no_twins;
   opt.tracker.open_heading = !a.assume_facing;
+  opt.trace = !a.trace.empty();
   std::string err;
   auto rows = eval_parallel(*g, *clips, names, opt, err);
   if (!err.empty()) return fail(err);
+  if (opt.trace && write_trace(a.trace, rows) != 0) return 1;
   return print_eval(rows);
 }
 
@@ -132,6 +153,9 @@ Command add_eval(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-full", a->no_full, "Skip the every-node comparison run");
+  cmd->add_option("--trace", a->trace,
+                  "Write the path's frames against the truth to this CSV (heading, error, best single node, "
+                  "oracle, left/right swap)");
   cmd->add_option("--girth", a->girth, "Render a body this much broader (capsule radii)")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 2.0));

@@ -1,5 +1,6 @@
 // End to end on generated motions (runs anywhere): build a graph, render clips the graph has
 // not seen, track them, and check the accuracy against the truth and the baselines.
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include "algo/offline/evaluate.h"
@@ -115,6 +116,43 @@ TEST(TrackerGenerated, AccuracyOnUnseenPerformances) {
   EXPECT_LT(path, 0.5 * single);
   EXPECT_LT(path, 2.0 * oracle);
   EXPECT_LE(path, global * 1.05);
+}
+
+// The per-frame trace (posegraph eval --trace) adds up to the clip's figures, and each frame's
+// errors are consistent: no node is closer to the truth than the oracle's.
+TEST(TrackerGenerated, EvalTraceAgreesWithTheClipFigures) {
+  const Graph& g = generated_graph();
+  EvalOptions eo;
+  eo.trace = true;
+  eo.compare_full = false;
+  eo.heading_deg = 180;  // facing away, so that the heading columns are exercised
+  GenOptions go;
+  go.seed = 78;  // not among the training seeds
+  go.seconds = 3;
+  auto r = evaluate_clip(g, generate_motion(MotionKind::WalkInPlace, go), "walk", eo);
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_EQ(r->trace.size(), static_cast<std::size_t>(r->frames));
+  double path = 0, single = 0, oracle = 0;
+  int wrong = 0;
+  for (const EvalFrame& e : r->trace) {
+    ASSERT_LT(e.node, static_cast<std::uint32_t>(g.node_count()));
+    EXPECT_GE(e.path_mm, e.oracle_mm - 0.01f);
+    EXPECT_GE(e.single_mm, e.oracle_mm - 0.01f);
+    EXPECT_GE(e.swap_mm, e.oracle_mm - 0.01f);
+    const float d = std::fabs(std::remainder(e.path_heading - e.truth_heading, 360.0f));
+    EXPECT_EQ(e.heading_wrong, d > 90.0f) << d;
+    path += e.path_mm, single += e.single_mm, oracle += e.oracle_mm, wrong += e.heading_wrong;
+  }
+  EXPECT_NEAR(path / r->frames, r->path_mm, 0.05);
+  EXPECT_NEAR(single / r->frames, r->single_mm, 0.05);
+  EXPECT_NEAR(oracle / r->frames, r->oracle_mm, 0.05);
+  EXPECT_EQ(wrong, r->heading_wrong);
+  // Without the option, no trace.
+  eo.trace = false;
+  auto q = evaluate_clip(g, generate_motion(MotionKind::WalkInPlace, go), "walk", eo);
+  ASSERT_TRUE(q.ok()) << q.error();
+  EXPECT_TRUE(q->trace.empty());
+  EXPECT_EQ(q->path_mm, r->path_mm);
 }
 
 TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {

@@ -146,6 +146,7 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
   // Oracle and best single node.
   double oracle = 0;
   std::vector<double> per_node(static_cast<std::size_t>(g.node_count()), 0.0);
+  if (opt.trace) r.trace.resize(nf);
   for (std::size_t i = 0; i < nf; ++i) {
     double best = std::numeric_limits<double>::infinity();
     for (int v = 0; v < g.node_count(); ++v) {
@@ -154,9 +155,27 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
       per_node[static_cast<std::size_t>(v)] += e;
     }
     oracle += best;
+    if (opt.trace) r.trace[i].oracle_mm = static_cast<float>(1000.0 * best);
   }
   r.oracle_mm = 1000.0 * oracle / static_cast<double>(nf);
-  r.single_mm = 1000.0 * *std::min_element(per_node.begin(), per_node.end()) / static_cast<double>(nf);
+  const auto single = std::min_element(per_node.begin(), per_node.end());
+  r.single_mm = 1000.0 * *single / static_cast<double>(nf);
+  if (opt.trace) {
+    const Vec3* sv = &nodes[static_cast<std::size_t>(single - per_node.begin()) * m];
+    for (std::size_t i = 0; i < nf; ++i) {
+      EvalFrame& e = r.trace[i];
+      const std::uint32_t v = path_nodes[i];
+      const std::uint32_t swap = g.heading_twin(static_cast<int>(g.mirror_twin(static_cast<int>(v))));
+      const double th = posture_heading(&truth[i * m]), ph = posture_heading(&nodes[v * m]);
+      e.node = v;
+      e.truth_heading = static_cast<float>(th * 180 / kPi);
+      e.path_heading = static_cast<float>(ph * 180 / kPi);
+      e.heading_wrong = std::abs(angle_diff(ph, th)) > kPi / 2;
+      e.path_mm = static_cast<float>(1000.0 * mpjpe(&nodes[v * m], &truth[i * m], m));
+      e.single_mm = static_cast<float>(1000.0 * mpjpe(sv, &truth[i * m], m));
+      e.swap_mm = static_cast<float>(1000.0 * mpjpe(&nodes[swap * m], &truth[i * m], m));
+    }
+  }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

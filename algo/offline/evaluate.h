@@ -1,6 +1,7 @@
 #pragma once
 // Accuracy on motion capture with known truth: render a clip through the camera, track it, and
 // compare joint positions (MPJPE) against the clip itself.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,10 +22,24 @@ struct EvalOptions {
   BodyBuild build;          // the rendered person's build (the graph's is the default)
   double heading_deg = 0;   // the clip turned about the vertical by this much (180: facing away)
   double turn_deg = 0;      // ... and turning by this much more over one second mid-clip
+  bool trace = false;       // fill ClipEval::trace, one row per frame
 };
 
 // The clip's yaw offset at frame i of n (EvalOptions::heading_deg and turn_deg), degrees.
 double eval_yaw(const EvalOptions& opt, std::size_t i, std::size_t n);
+
+// One frame of the tracker's output against the truth (EvalOptions::trace): where the path
+// loses to the best single node, and whether by a flip, a left/right swap or the posture.
+struct EvalFrame {
+  std::uint32_t node = 0;       // the node the path committed
+  float truth_heading = 0;      // degrees (mocap/joints.h posture_heading)
+  float path_heading = 0;
+  bool heading_wrong = false;   // off by more than 90 degrees
+  float path_mm = 0, single_mm = 0, oracle_mm = 0;
+  // The committed node's left/right swap (the heading twin of its mirror twin: same heading,
+  // arms and legs swapped): its error, the path's had it confused left and right.
+  float swap_mm = 0;
+};
 
 struct ClipEval {
   std::string name;
@@ -40,6 +55,7 @@ struct ClipEval {
   int heading_wrong = 0;       // path frames whose heading is off by more than 90 degrees
   int greedy_heading_wrong = 0;
   double seconds = 0;
+  std::vector<EvalFrame> trace;  // EvalOptions::trace
 };
 
 // The clip must have the graph skeleton's structure (its own bone lengths are used for truth
