@@ -6,9 +6,19 @@
 namespace posegraph {
 
 namespace {
-// A state no path reaches. Half the type's range, so that subtracting a turn cost from it (in
-// the kept-steps loop, which does not test for it) cannot overflow and stays at or below it.
+// A state no path reaches. Half the type's range, so that subtracting a turn cost from it
+// cannot overflow and stays at or below it.
 constexpr std::int64_t kUnreachable = std::numeric_limits<std::int64_t>::min() / 2;
+// The kept loop's keys: a predecessor's total times kPosSpan, plus (kPosSpan - 1 - its position
+// in the state's step list). The largest key is then the largest total, the first of equal
+// totals, whatever order the keys are compared in. A window of at most kMaxKeyedFrames frames
+// keeps every reachable total (scores and turn costs are 32-bit) within +-2^48, so the keys
+// stay within +-2^61; an unreachable predecessor's key is below kKeyFloor.
+constexpr int kPosBits = 12;
+constexpr std::int64_t kPosSpan = std::int64_t{1} << kPosBits;
+constexpr int kMaxKeyedFrames = 1 << 16;
+constexpr std::int64_t kKeyUnreachable = -(std::int64_t{1} << 62);
+constexpr std::int64_t kKeyFloor = -(std::int64_t{1} << 61);
 }
 
 AdjacencyView adjacency_of(const Graph& g) { return {g.adjacency_offsets(), g.adjacency()}; }
@@ -21,16 +31,17 @@ PathSelector::PathSelector(int node_count, int max_frames, int max_states, std::
       back_(static_cast<std::size_t>(max_frames) * max_states),
       slot_(static_cast<std::size_t>(node_count), -1),
       max_steps_(max_transitions) {
-  if (max_steps_ == 0 || max_frames <= 0) return;
+  if (max_steps_ == 0 || max_frames <= 0 || max_frames > kMaxKeyedFrames) {
+    max_steps_ = 0;
+    return;
+  }
+  key_.resize(2 * static_cast<std::size_t>(max_states));
   steps_.resize(static_cast<std::size_t>(max_frames));
   first_.resize(static_cast<std::size_t>(max_frames) * (static_cast<std::size_t>(max_states) + 1));
   // Not zero-filled: only the steps of the frames actually seen become resident.
   step_ = std::make_unique_for_overwrite<std::uint32_t[]>(static_cast<std::size_t>(max_frames) * max_steps_);
 }
 
-namespace {
-constexpr std::uint32_t kTurnBit = 0x80000000u;
-}
 
 // Which states of `prev` each state of `cur` may come from: staying first, then the
 // neighbours by ascending node id. The first of equal values is then the one the direct loop's
@@ -47,7 +58,7 @@ bool PathSelector::make_steps(const AdjacencyView& g, std::span<const Scored> pr
     const std::uint32_t v = cur[i].node;
     if (const std::int32_t s = slot_[v]; s >= 0) {
       if (m == max_steps_) fits = false;
-      else step[m++] = static_cast<std::uint32_t>(s);
+      else step[m++] = 2 * static_cast<std::uint32_t>(s);
     }
     const std::size_t moves = m;
     for (std::uint32_t u : g.neighbours(static_cast<int>(v))) {
@@ -59,11 +70,12 @@ bool PathSelector::make_steps(const AdjacencyView& g, std::span<const Scored> pr
       }
       const bool flip = turns && HeadingCost::flipped(turn.heading[u], turn.heading[v]);
       // Insertion by node id (the lists are short, and usually sorted already).
-      const std::uint32_t e = static_cast<std::uint32_t>(s) | (flip ? kTurnBit : 0);
+      const std::uint32_t e = 2 * static_cast<std::uint32_t>(s) + (flip ? 1u : 0u);
       std::size_t j = m++;
-      for (; j > moves && prev[step[j - 1] & ~kTurnBit].node > u; --j) step[j] = step[j - 1];
+      for (; j > moves && prev[step[j - 1] >> 1].node > u; --j) step[j] = step[j - 1];
       step[j] = e;
     }
+    if (m - first[i] > static_cast<std::size_t>(kPosSpan)) fits = false;  // positions must fit the key
   }
   first[cur.size()] = static_cast<std::uint32_t>(m);
   for (std::size_t i = 0; i < prev.size(); ++i) slot_[prev[i].node] = -1;
@@ -135,21 +147,35 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
     if (cached) {
       const std::uint32_t* first = first_.data() + static_cast<std::size_t>(entry) * (static_cast<std::size_t>(max_states_) + 1);
       const std::uint32_t* step = step_.get() + static_cast<std::size_t>(entry) * max_steps_;
-      const std::int64_t cost = turn.cost;
+      // Each predecessor's key, without and with the turn cost (step entry 2s + turns).
+      std::int64_t* key = key_.data();
+      for (std::size_t s = 0; s < prev.size(); ++s) {
+        const bool reach = fp[s] != kUnreachable;
+        key[2 * s] = reach ? fp[s] * kPosSpan : kKeyUnreachable;
+        key[2 * s + 1] = reach ? (fp[s] - turn.cost) * kPosSpan : kKeyUnreachable;
+      }
       for (std::size_t i = 0; i < cur.size(); ++i) {
-        std::int64_t best = kUnreachable;
-        std::int32_t arg = -1;
-        // Branch-free: an unreachable state gives at most kUnreachable, so it never wins; of
-        // equal values the first wins, which is the direct loop's tie rule (see make_steps).
-        for (std::uint32_t e = first[i]; e < first[i + 1]; ++e) {
-          const std::uint32_t st = step[e];
-          const std::int32_t s = static_cast<std::int32_t>(st & ~kTurnBit);
-          const std::int64_t val = fp[s] - (cost & -static_cast<std::int64_t>(st >> 31));
-          const bool better = val > best;
-          best = better ? val : best;
-          arg = better ? s : arg;
+        const std::uint32_t lo = first[i], hi = first[i + 1];
+        // max over e of key - e (position e - lo): order-free, so four independent maxima.
+        constexpr std::int64_t kNone = std::numeric_limits<std::int64_t>::min();
+        std::int64_t m0 = kNone, m1 = kNone, m2 = kNone, m3 = kNone;
+        std::uint32_t e = lo;
+        for (; e + 4 <= hi; e += 4) {
+          m0 = std::max(m0, key[step[e]] - static_cast<std::int64_t>(e));
+          m1 = std::max(m1, key[step[e + 1]] - static_cast<std::int64_t>(e + 1));
+          m2 = std::max(m2, key[step[e + 2]] - static_cast<std::int64_t>(e + 2));
+          m3 = std::max(m3, key[step[e + 3]] - static_cast<std::int64_t>(e + 3));
         }
-        f[i] = arg >= 0 ? best + cur[i].score : kUnreachable;
+        for (; e < hi; ++e) m0 = std::max(m0, key[step[e]] - static_cast<std::int64_t>(e));
+        const std::int64_t best = std::max(std::max(m0, m1), std::max(m2, m3));
+        std::int32_t arg = -1;
+        if (lo < hi && best + (kPosSpan - 1 + lo) >= kKeyFloor) {
+          const std::int64_t top = best + (kPosSpan - 1 + lo);
+          arg = static_cast<std::int32_t>(step[lo + static_cast<std::uint32_t>(kPosSpan - 1 - (top & (kPosSpan - 1)))] >> 1);
+          f[i] = (top >> kPosBits) + cur[i].score;
+        } else {
+          f[i] = kUnreachable;
+        }
         b[i] = arg;
         any = any || arg >= 0;
       }

@@ -59,7 +59,8 @@ struct PathResult {
 // are worked out once per pair and kept, so each later call only streams them. The result is
 // the same as without: same totals, same ties. `max_transitions` bounds the steps into one
 // frame (node count + 2 x edges is always enough when each node is at most once per frame); a
-// pair that needs more is worked out directly each time.
+// pair that needs more, or more than 4,096 into one state, is worked out directly each time, and
+// so is every pair when `max_frames` is above 65,536.
 class PathSelector {
  public:
   PathSelector(int node_count, int max_frames, int max_states, std::size_t max_transitions = 0);
@@ -77,7 +78,7 @@ class PathSelector {
   std::vector<std::int32_t> slot_;   // node -> state index in the previous frame, or -1
   std::span<const std::int64_t> last_;
   // Steps into frame `to` from frame `from`, per state of `to`: [first[i], first[i + 1]) in
-  // step_, each the earlier frame's state index, top bit set when the step turns round.
+  // step_, each 2 x the earlier frame's state index, + 1 when the step turns round.
   struct Steps {
     std::int64_t from = -1, to = -1;
     bool turns = false, valid = false;
@@ -88,6 +89,7 @@ class PathSelector {
   std::vector<Steps> steps_;                  // max_frames entries, by id modulo max_frames
   std::vector<std::uint32_t> first_;          // max_frames x (max_states + 1)
   std::unique_ptr<std::uint32_t[]> step_;     // max_frames x max_steps_ (touched as used)
+  std::vector<std::int64_t> key_;             // 2 x max_states: the kept loop's keys per step entry
 };
 
 // Exhaustive search over every path, for tests on small graphs (exponential).
