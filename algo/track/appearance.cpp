@@ -2,8 +2,13 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <utility>
 
 #include "algo/vision/colour.h"
+
+#if defined(__SSE2__) && defined(__x86_64__)
+#include <emmintrin.h>
+#endif
 
 namespace posegraph {
 namespace {
@@ -25,7 +30,10 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, s
       class_lut_(16, 0),
       valid_index_(static_cast<std::size_t>(samples_)),
       cost_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
-      facing_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount) {
+      facing_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
+      padded_((samples_ + 15) / 16 * 16),
+      block_cost_(static_cast<std::size_t>(padded_) * kAppearanceClassCount, 0),
+      block_masks_(static_cast<std::size_t>(padded_) * 3, 0) {
   for (int l = 0; l < kPartLabelCount; ++l)
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
   opt_.tolerance = std::max(1, opt_.tolerance);
@@ -42,6 +50,7 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
   valid_count_ = 0;
   if (samples.size() < static_cast<std::size_t>(4 * samples_)) {
     std::fill(valid_.begin(), valid_.end(), std::uint8_t{0});
+    std::fill(block_masks_.begin(), block_masks_.end(), std::uint8_t{0});
     return;
   }
   // The face is skin: it is costed against the hands and forearms, whose colour is learned
@@ -104,9 +113,106 @@ void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
       facing_table_[row + static_cast<std::size_t>(c)] = (called ? 1u : 0u) | (wrong ? std::uint64_t{1} << 32 : 0u);
     }
   }
+  // The same terms by class and sample for penalty()'s vector form (zero where not covered):
+  // costs, and 0xff masks of covered samples and of those called hair and called skin.
+  const std::size_t pad = static_cast<std::size_t>(padded_);
+  for (int s = 0; s < samples_; ++s) {
+    const bool covered = valid_[static_cast<std::size_t>(s)] != 0;
+    const std::uint8_t* cost = cost_.data() + static_cast<std::size_t>(s) * kAppearanceClassCount;
+    for (int c = 1; c < kAppearanceClassCount; ++c)
+      block_cost_[static_cast<std::size_t>(c) * pad + static_cast<std::size_t>(s)] = covered ? cost[c] : 0;
+    const std::uint8_t skin = skin_[static_cast<std::size_t>(s)];
+    block_masks_[static_cast<std::size_t>(s)] = covered ? 0xff : 0;
+    block_masks_[pad + static_cast<std::size_t>(s)] = covered && skin == 0 ? 0xff : 0;
+    block_masks_[2 * pad + static_cast<std::size_t>(s)] = covered && skin == 1 ? 0xff : 0;
+  }
 }
 
+Score AppearanceModel::finish(std::uint64_t terms, std::uint64_t facing) const noexcept {
+  const std::int32_t sum = static_cast<std::int32_t>(terms & 0xffffffffu), n = static_cast<std::int32_t>(terms >> 32);
+  const std::int32_t head = static_cast<std::int32_t>(facing & 0xffffffffu), wrong = static_cast<std::int32_t>(facing >> 32);
+  if (n == 0) return 0;
+  const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
+  const std::int64_t facing_q15 = static_cast<std::int64_t>(wrong) * kScoreOne / std::max(head, kFacingSamples);
+  return static_cast<Score>((mean_q15 * opt_.weight + facing_q15 * opt_.facing_weight) >> 15);
+}
+
+#if defined(__SSE2__) && defined(__x86_64__)
+// 16 samples at a time: each label's compare picks its class's cost into a head or a body
+// vector (summed by psadbw), and the label masks count the covered, head, called-head and
+// wrongly called samples (byte counters, folded into 64-bit sums every 128 blocks). The same
+// integers as penalty_scalar(): the same sums, then finish().
 Score AppearanceModel::penalty(int node) const noexcept {
+  const std::uint8_t* parts = g_.parts(node);
+  if (!parts) return 0;
+  const std::size_t pad = static_cast<std::size_t>(padded_);
+  const int blocks = padded_ / 16, bytes = g_.parts_stride();
+  const __m128i nib = _mm_set1_epi8(0x0f), zero = _mm_setzero_si128();
+  __m128i body = zero, headc = zero;                              // psadbw sums of the costs
+  __m128i n8 = zero, h8 = zero, called8 = zero, wrong8 = zero;    // byte counters
+  std::uint64_t n_all = 0, n_head = 0, called = 0, wrong = 0;
+  auto fold = [&](__m128i& c8, std::uint64_t& total) {
+    const __m128i t = _mm_sad_epu8(c8, zero);
+    total += static_cast<std::uint64_t>(_mm_cvtsi128_si64(t)) + static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(t, t)));
+    c8 = zero;
+  };
+  for (int blk = 0; blk < blocks; ++blk) {
+    __m128i p;
+    if (8 * blk + 8 <= bytes) {
+      p = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(parts + 8 * blk));
+    } else {  // the node's last bytes: no reading past them
+      alignas(16) std::uint8_t tail[16] = {};
+      std::copy(parts + 8 * blk, parts + bytes, tail);
+      p = _mm_load_si128(reinterpret_cast<const __m128i*>(tail));
+    }
+    const __m128i labels = _mm_unpacklo_epi8(_mm_and_si128(p, nib), _mm_and_si128(_mm_srli_epi16(p, 4), nib));
+    const std::size_t at = static_cast<std::size_t>(16 * blk);
+    __m128i sel_body = zero, sel_head = zero, any = zero, face = zero, hair = zero;
+    [&]<std::size_t... L>(std::index_sequence<L...>) {
+      auto one = [&]<int label>(std::integral_constant<int, label>) {
+        constexpr AppearanceClass c = appearance_class(static_cast<PartLabel>(label));
+        if constexpr (c != AppearanceClass::None) {
+          const __m128i eq = _mm_cmpeq_epi8(labels, _mm_set1_epi8(static_cast<char>(label)));
+          const __m128i cost = _mm_and_si128(eq, _mm_loadu_si128(reinterpret_cast<const __m128i*>(
+                                                      block_cost_.data() + static_cast<std::size_t>(c) * pad + at)));
+          any = _mm_or_si128(any, eq);
+          if constexpr (c == AppearanceClass::Face) face = _mm_or_si128(face, eq);
+          if constexpr (c == AppearanceClass::Hair) hair = _mm_or_si128(hair, eq);
+          if constexpr (c == AppearanceClass::Face || c == AppearanceClass::Hair) sel_head = _mm_or_si128(sel_head, cost);
+          else sel_body = _mm_or_si128(sel_body, cost);
+        }
+      };
+      (one(std::integral_constant<int, static_cast<int>(L)>{}), ...);
+    }(std::make_index_sequence<kPartLabelCount>{});
+    body = _mm_add_epi64(body, _mm_sad_epu8(sel_body, zero));
+    headc = _mm_add_epi64(headc, _mm_sad_epu8(sel_head, zero));
+    const __m128i covered = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block_masks_.data() + at));
+    const __m128i head = _mm_or_si128(face, hair);
+    n8 = _mm_sub_epi8(n8, _mm_and_si128(any, covered));
+    h8 = _mm_sub_epi8(h8, _mm_and_si128(head, covered));
+    if (facing_) {
+      const __m128i ch = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block_masks_.data() + pad + at));
+      const __m128i cs = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block_masks_.data() + 2 * pad + at));
+      called8 = _mm_sub_epi8(called8, _mm_and_si128(head, _mm_or_si128(ch, cs)));
+      wrong8 = _mm_sub_epi8(wrong8, _mm_or_si128(_mm_and_si128(face, ch), _mm_and_si128(hair, cs)));
+    }
+    if ((blk & 127) == 127 || blk + 1 == blocks) {
+      fold(n8, n_all), fold(h8, n_head), fold(called8, called), fold(wrong8, wrong);
+    }
+  }
+  auto total = [](__m128i v) {
+    return static_cast<std::uint64_t>(_mm_cvtsi128_si64(v)) + static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(v, v)));
+  };
+  // As the per-sample tables sum them: weight x cost in the low word, the weights above.
+  const std::uint64_t w = static_cast<std::uint64_t>(opt_.head_weight);
+  const std::uint64_t sum = total(body) + w * total(headc), n = n_all - n_head + w * n_head;
+  return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
+}
+#else
+Score AppearanceModel::penalty(int node) const noexcept { return penalty_scalar(node); }
+#endif
+
+Score AppearanceModel::penalty_scalar(int node) const noexcept {
   const std::uint8_t* parts = g_.parts(node);
   if (!parts) return 0;
   // Per covered sample, the node's label there picks the prepared terms of its class (labels
@@ -127,12 +233,7 @@ Score AppearanceModel::penalty(int node) const noexcept {
       facing += f[class_lut_[static_cast<std::size_t>((parts[s >> 1] >> ((s & 1) << 2)) & 15)]];
     }
   }
-  const std::int32_t sum = static_cast<std::int32_t>(terms & 0xffffffffu), n = static_cast<std::int32_t>(terms >> 32);
-  const std::int32_t head = static_cast<std::int32_t>(facing & 0xffffffffu), wrong = static_cast<std::int32_t>(facing >> 32);
-  if (n == 0) return 0;
-  const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
-  const std::int64_t facing_q15 = static_cast<std::int64_t>(wrong) * kScoreOne / std::max(head, kFacingSamples);
-  return static_cast<Score>((mean_q15 * opt_.weight + facing_q15 * opt_.facing_weight) >> 15);
+  return finish(terms, facing);
 }
 
 void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noexcept {

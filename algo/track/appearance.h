@@ -69,6 +69,9 @@ class AppearanceModel {
   // Mean colour cost (Q15, 0 = every visible part matches) of the prepared frame under the
   // node's part labels (head samples head_weight times), times the weight.
   Score penalty(int node) const noexcept;
+  // The same from the per-sample tables, one sample at a time (the form without SSE2; tests
+  // check that the two agree).
+  Score penalty_scalar(int node) const noexcept;
   // Learns from a confidently matched frame committed to `node`.
   void learn(int node, std::span<const std::uint8_t> samples) noexcept;
 
@@ -98,6 +101,13 @@ class AppearanceModel {
   int valid_count_ = 0;
   std::vector<std::uint64_t> cost_table_;
   std::vector<std::uint64_t> facing_table_;
+  // penalty()'s vector form (SSE2), over the samples padded to a multiple of 16: per class the
+  // prepared cost of each covered sample (0 elsewhere); 0xff masks of the covered samples, of
+  // those called hair and of those called skin.
+  int padded_ = 0;
+  std::vector<std::uint8_t> block_cost_;   // classes x padded_
+  std::vector<std::uint8_t> block_masks_;  // 3 x padded_
+  Score finish(std::uint64_t terms, std::uint64_t facing) const noexcept;
 };
 
 }  // namespace posegraph

@@ -1,0 +1,89 @@
+// The appearance model's penalty: the vector form (SSE2) gives the same integers as the
+// per-sample tables, for every node, on sample counts that do and do not fill 16-sample blocks.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "algo/graph/graph.h"
+#include "algo/track/appearance.h"
+#include "algo/vision/colour.h"
+#include "test_support.h"
+
+using namespace posegraph;
+
+namespace {
+
+// A graph of n nodes with random part labels; nodes 2k and 2k + 1 are each other's mirror twins
+// with the same labels and opposite headings (so hair is learned too).
+struct PartsGraph {
+  Graph graph;
+  std::vector<std::uint8_t> heading;
+};
+
+PartsGraph parts_graph(int n, CanonicalSize size, std::mt19937& rng) {
+  GraphContents c = test::small_contents(n, size);
+  const int samples = colour_sample_count(size);
+  std::uniform_int_distribution<int> label(0, kPartLabelCount - 1);
+  c.parts.resize(static_cast<std::size_t>(n) * samples);
+  for (int i = 0; i < n; ++i)
+    for (int s = 0; s < samples; ++s)
+      c.parts[static_cast<std::size_t>(i) * samples + s] =
+          i % 2 ? c.parts[static_cast<std::size_t>(i - 1) * samples + s] : static_cast<std::uint8_t>(label(rng));
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < 2; ++k) c.twins.push_back(static_cast<std::uint32_t>(i ^ 1));
+  auto g = make_graph(c);
+  EXPECT_TRUE(g.ok()) << g.error();
+  PartsGraph out{std::move(g).value(), std::vector<std::uint8_t>(static_cast<std::size_t>(n))};
+  for (int i = 0; i < n; ++i) out.heading[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i % 2 ? 128 : 0);
+  return out;
+}
+
+std::vector<std::uint8_t> random_samples(int samples, double covered, std::mt19937& rng) {
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(4 * samples));
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::bernoulli_distribution cover(covered);
+  for (int s = 0; s < samples; ++s) {
+    for (int k = 0; k < 3; ++k) v[static_cast<std::size_t>(4 * s + k)] = static_cast<std::uint8_t>(byte(rng));
+    v[static_cast<std::size_t>(4 * s + 3)] = cover(rng) ? 1 : 0;
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST(Appearance, PenaltyEqualsThePerSampleTables) {
+  std::mt19937 rng(9);
+  int compared = 0, nonzero = 0;
+  // 384 samples (the default 32x48: 24 full blocks), 308 (a part block at the end), 2,560 (160 blocks:
+  // the byte counters are folded on the way).
+  for (const CanonicalSize size : {CanonicalSize{32, 48}, CanonicalSize{28, 44}, CanonicalSize{128, 80}}) {
+    const PartsGraph pg = parts_graph(12, size, rng);
+    ASSERT_TRUE(pg.graph.has_parts());
+    const int samples = pg.graph.part_samples();
+    for (int variant = 0; variant < 4; ++variant) {
+      AppearanceOptions o;
+      o.head_weight = variant == 1 ? 4 : variant == 2 ? 0 : 1;
+      o.excess_cost = variant != 3;
+      o.facing_weight = variant == 2 ? 0 : kScoreOne / 2;
+      o.tolerance = 24 + 40 * variant;
+      AppearanceModel m(pg.graph, o, pg.heading);
+      for (int frame = 0; frame < 12; ++frame) {
+        const std::vector<std::uint8_t> colours = random_samples(samples, frame == 5 ? 1.0 : 0.7, rng);
+        m.prepare(colours);  // before learning anything: every class neutral
+        for (int node = 0; node < pg.graph.node_count(); ++node, ++compared) {
+          const Score p = m.penalty(node);
+          ASSERT_EQ(p, m.penalty_scalar(node)) << size.width << "x" << size.height << " variant " << variant
+                                               << " frame " << frame << " node " << node;
+          nonzero += p != 0;
+        }
+        m.learn(frame % pg.graph.node_count(), colours);
+      }
+      EXPECT_GE(m.stat(AppearanceClass::Hair).frames, 1);
+      EXPECT_GE(m.stat(AppearanceClass::Skin).frames, 1);
+      m.prepare({});  // no colours: nothing covered
+      for (int node = 0; node < pg.graph.node_count(); ++node) EXPECT_EQ(m.penalty(node), 0);
+    }
+  }
+  EXPECT_EQ(compared, 3 * 4 * 12 * 12);
+  EXPECT_GT(nonzero, compared / 2);
+}
