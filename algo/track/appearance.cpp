@@ -142,6 +142,15 @@ Score AppearanceModel::finish(std::uint64_t terms, std::uint64_t facing) const n
 // vector (summed by psadbw), and the label masks count the covered, head, called-head and
 // wrongly called samples (byte counters, folded into 64-bit sums every 128 blocks). The same
 // integers as penalty_scalar(): the same sums, then finish().
+namespace {
+constexpr bool every_label_has_a_class() {
+  for (int l = 1; l < kPartLabelCount; ++l)
+    if (appearance_class(static_cast<PartLabel>(l)) == AppearanceClass::None) return false;
+  return true;
+}
+static_assert(every_label_has_a_class(), "penalty() counts the labels 1 to kPartLabelCount - 1 as classed");
+}  // namespace
+
 Score AppearanceModel::penalty(int node) const noexcept {
   const std::uint8_t* parts = g_.parts(node);
   if (!parts) return 0;
@@ -167,7 +176,10 @@ Score AppearanceModel::penalty(int node) const noexcept {
     }
     const __m128i labels = _mm_unpacklo_epi8(_mm_and_si128(p, nib), _mm_and_si128(_mm_srli_epi16(p, 4), nib));
     const std::size_t at = static_cast<std::size_t>(16 * blk);
-    __m128i sel_body = zero, sel_head = zero, any = zero, face = zero, hair = zero;
+    // Labels with a class: 1 to kPartLabelCount - 1.
+    const __m128i any = _mm_andnot_si128(_mm_cmpeq_epi8(labels, zero),
+                                         _mm_cmplt_epi8(labels, _mm_set1_epi8(static_cast<char>(kPartLabelCount))));
+    __m128i sel_body = zero, sel_head = zero, face = zero, hair = zero;
     [&]<std::size_t... L>(std::index_sequence<L...>) {
       auto one = [&]<int label>(std::integral_constant<int, label>) {
         constexpr AppearanceClass c = appearance_class(static_cast<PartLabel>(label));
@@ -175,7 +187,6 @@ Score AppearanceModel::penalty(int node) const noexcept {
           const __m128i eq = _mm_cmpeq_epi8(labels, _mm_set1_epi8(static_cast<char>(label)));
           const __m128i cost = _mm_and_si128(eq, _mm_loadu_si128(reinterpret_cast<const __m128i*>(
                                                       block_cost_.data() + static_cast<std::size_t>(c) * pad + at)));
-          any = _mm_or_si128(any, eq);
           if constexpr (c == AppearanceClass::Face) face = _mm_or_si128(face, eq);
           if constexpr (c == AppearanceClass::Hair) hair = _mm_or_si128(hair, eq);
           if constexpr (c == AppearanceClass::Face || c == AppearanceClass::Hair) sel_head = _mm_or_si128(sel_head, cost);
