@@ -42,7 +42,6 @@ PathSelector::PathSelector(int node_count, int max_frames, int max_states, std::
   step_ = std::make_unique_for_overwrite<std::uint32_t[]>(static_cast<std::size_t>(max_frames) * max_steps_);
 }
 
-
 // Which states of `prev` each state of `cur` may come from: staying first, then the
 // neighbours by ascending node id. The first of equal values is then the one the direct loop's
 // tie rule picks (staying, then the lower node id), so the kept loop needs no tie test.
