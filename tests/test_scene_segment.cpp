@@ -342,3 +342,42 @@ TEST_F(SceneTest, IgnoreMaskFromPgm) {
   EXPECT_FALSE(load_ignore_mask(path + ".none", 640, 480).ok());
   std::remove(path.c_str());
 }
+
+// A screen whose lower half is lit at a third makes two chroma clusters, and either may win
+// the screen estimate in a frame: which one depends on what the person covers. The plate of
+// that screen stays in use over a sequence with the person at many places (the plate and the
+// live frame are compared at the same places of the screen, not by their winning clusters).
+TEST_F(SceneTest, HalfLitScreenPlateIsNotStaleWhereverThePersonStands) {
+  SceneOptions so;
+  so.half_light = 1.0 / 3;
+  const CleanPlate plate = plate_of(so);
+  Segmenter seg(640, 480);
+  ASSERT_TRUE(seg.set_plate(&plate));
+  Silhouette sil;
+  int frames = 0, stale = 0, lit = 0, dim = 0;
+  for (int dy = -150; dy <= 150; dy += 50)
+    for (int dx = -240; dx <= 240; dx += 80) {
+      Image8 moved(640, 480, 1, 0), mparts(640, 480, 1, 0);
+      for (int y = 0; y < 480; ++y)
+        for (int x = 0; x < 640; ++x) {
+          const int sx = x - dx, sy = y - dy;
+          if (sx < 0 || sy < 0 || sx >= 640 || sy >= 480) continue;
+          moved.row(y)[x] = mask.row(sy)[sx], mparts.row(y)[x] = parts.row(sy)[sx];
+        }
+      so.seed = static_cast<unsigned>(7 + frames);
+      compose_scene(moved, &mparts, so, frame, truth);
+      seg.segment(frame.view_bgr(), sil);
+      ++frames;
+      stale += seg.plate_state() == PlateState::Stale;
+      (seg.screen().y > 60 ? lit : dim) += 1;  // the lit half's luma is about 104, the dim one's 43
+      EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << dx << " " << dy;
+    }
+  EXPECT_GT(lit, 0);  // both clusters won some frames: the sequence tests what it says
+  EXPECT_GT(dim, 0);
+  EXPECT_EQ(stale, 0) << "of " << frames;
+  // The whole screen dimmed to a third after the plate was learned is another lighting: stale.
+  so.screen_gain = 1.0 / 3;
+  compose_scene(mask, &parts, so, frame, truth);
+  seg.segment(frame.view_bgr(), sil);
+  EXPECT_EQ(seg.plate_state(), PlateState::Stale);
+}

@@ -650,6 +650,46 @@ void Segmenter::estimate_screen() noexcept {
   min_along_ = static_cast<std::int32_t>(std::lround(std::max(3.0, 0.15 * len) * 256));
 }
 
+// The live screen against the plate's at the same places: over the screen model's samples that
+// the live key calls sure screen, the medians of the chroma offset (live - plate) and of the
+// luma gain that brings the live frame to the plate's exposure. Not the two screen models'
+// colours: where the screen is lit unevenly (half of it by its own lights) it makes two chroma
+// clusters, and which one wins the estimate depends on what the person covers. False (nothing
+// set) when fewer than 16 samples match.
+bool Segmenter::match_plate() noexcept {
+  std::uint16_t hu[256] = {}, hv[256] = {}, hg[256] = {};  // offset + 128; gain in 1/64
+  const std::uint8_t* py = plate_->block_y();
+  const std::uint8_t* pu = plate_->u_mean();
+  const std::uint8_t* pv = plate_->v_mean();
+  int n = 0;
+  for (int by = 0; by < ch_; by += 2) {  // estimate_screen()'s samples
+    const bool edge_row = by < 4 || by >= ch_ - 4;
+    for (int bx = 0; bx < cw_;) {
+      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
+      if (edge || by % 8 == 0) {
+        const std::size_t j = static_cast<std::size_t>(by) * cw_ + bx;
+        const int y = by_[j], u = bu_[j], v = bv_[j];
+        if (key_class(y, u, v) == 0 && py[j] > 20 && y > 20) {
+          ++hu[std::clamp(u - pu[j] + 128, 0, 255)], ++hv[std::clamp(v - pv[j] + 128, 0, 255)];
+          ++hg[std::clamp(((py[j] - 16) * 64 + (y - 16) / 2) / (y - 16), 0, 255)];
+          ++n;
+        }
+      }
+      bx += edge ? 2 : 8;
+    }
+  }
+  if (n < 16) return false;
+  auto median = [n](const std::uint16_t* h) {
+    int acc = 0, i = 0;
+    for (; i < 255; ++i)
+      if ((acc += h[i]) * 2 >= n) break;
+    return i;
+  };
+  plate_du_ = median(hu) - 128, plate_dv_ = median(hv) - 128;
+  plate_gain_ = std::clamp(median(hg) * 4, 128, 512);
+  return true;
+}
+
 // Key class of one sample: 0 sure background, 1 uncertain, 2 sure person.
 inline int Segmenter::key_class(int y, int u, int v) const noexcept {
   const std::int32_t cu = u - 128, cv = v - 128;
@@ -1408,8 +1448,10 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     // Follow white balance and exposure: the live screen against the plate's.
     const ScreenModel& ps = plate_->screen();
     if (screen_.valid && ps.valid) {
-      plate_du_ = screen_.u - ps.u, plate_dv_ = screen_.v - ps.v;
-      plate_gain_ = std::clamp((std::max(ps.y - 16, 4) << 8) / std::max(screen_.y - 16, 4), 128, 512);
+      if (!match_plate()) {
+        plate_du_ = screen_.u - ps.u, plate_dv_ = screen_.v - ps.v;
+        plate_gain_ = std::clamp((std::max(ps.y - 16, 4) << 8) / std::max(screen_.y - 16, 4), 128, 512);
+      }
       // More than a white-balance or exposure change: another screen colour or lighting.
       if (std::abs(plate_du_) + std::abs(plate_dv_) > 24 || plate_gain_ < 160 || plate_gain_ > 420)
         plate_state_ = PlateState::Stale;

@@ -124,6 +124,7 @@ class Segmenter {
   void plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row, int bx0,
                   int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept;
   void estimate_screen() noexcept;
+  bool match_plate() noexcept;
   void classify_span(int by, int bx0, int bx1, bool plate) noexcept;
   void classify_blocks(const FrameView& frame, const CellRect& r, bool plate) noexcept;
   // Over cells or blocks [x0, x1) x [y0, y1) of a bordered grid.
