@@ -115,6 +115,40 @@ TEST_F(SceneTest, MotionBlurredEdgesAreCutNearHalfCoverage) {
   EXPECT_GE(mask_iou(sil.mask, truth), 0.87);
 }
 
+// Motion blur with the arms down: the narrow gaps between the arms and the body and between the
+// legs, blurred, hold no pure screen, and the blurred red shirt and purple trousers are a dull
+// colour the key calls sure person. A pixel on the line between the screen and the person is
+// their mixture, cut at half, sure person or not; with the rule off the gaps are kept whole.
+TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
+  const Skeleton s = test::cmu_person(true);
+  const BodyModel model(s);
+  Image8 down, down_parts;
+  SilhouetteRenderer(model, CameraModel{}).render(test::rest_points(s), down, &down_parts);
+  SceneOptions so;
+  so.motion_blur = 12;
+  compose_scene(down, &down_parts, so, frame, truth);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  Segmenter seg(640, 480);
+  Silhouette sil;
+  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+  const double bgr = mask_iou(sil.mask, truth);
+  ASSERT_TRUE(seg.segment(nv.view(), sil));
+  const double yuv = mask_iou(sil.mask, truth);
+  SegmentOptions off;
+  off.mix_person = false;
+  Segmenter old(640, 480, off);
+  ASSERT_TRUE(old.segment(frame.view_bgr(), sil));
+  const double bgr_off = mask_iou(sil.mask, truth);
+  ASSERT_TRUE(old.segment(nv.view(), sil));
+  const double yuv_off = mask_iou(sil.mask, truth);
+  std::printf("blurred, arms down: BGR %.3f (rule off %.3f), NV12 %.3f (%.3f)\n", bgr, bgr_off, yuv, yuv_off);
+  EXPECT_GE(bgr, 0.93);
+  EXPECT_GE(yuv, 0.90);
+  EXPECT_GT(bgr, bgr_off + 0.02);
+  EXPECT_GE(yuv, yuv_off);
+}
+
 TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {
   for (int k = 0; k < 2; ++k) {
     SceneOptions so;

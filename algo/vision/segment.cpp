@@ -27,7 +27,9 @@
 //  5. edge refinement: sure blocks inside the kept component are filled, uncertain ones and
 //     blocks on its edge are decided per pixel (full-resolution luma; in BGR full-resolution
 //     colour); an uncertain pixel between a sure-background and a sure-person block is taken
-//     as a mixture of the two (an edge, motion blur) and cut at half.
+//     as a mixture of the two (an edge, motion blur) and cut at half; with mix_person so is a
+//     sure-person pixel whose colour lies on that line, and sure-person blocks on a chroma ramp
+//     towards the screen (a blurred narrow gap) are decided per pixel instead of filled.
 // The legacy key (G - max(R, B), largest component, full resolution) stays for comparison.
 //
 // Legacy YUV frames (I420, NV12): the same test on RGB reconstructed with BT.601 limited-range
@@ -1195,23 +1197,29 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   nb.mix_done = true;
   const int bx = nb.bx, by = nb.by;
   const std::uint8_t* cls = tmp_.data();
-  int db = kMixReach + 1, dmax = -1, dir = 0;
+  // Beyond kMixReach only inside refine()'s blocks (the person's box), which the region holds.
+  const int reach = opt_.mix_person ? std::max<int>(kMixReach, opt_.mix_reach) : kMixReach;
+  auto outside = [&](int k, int nx, int ny) {
+    return nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_ ||
+           (k > kMixReach && (nx < win_x0_ || nx > win_x1_ || ny < win_y0_ || ny > win_y1_));
+  };
+  int db = reach + 1, dmax = -1, dir = 0;
   std::size_t jb = 0, jf = 0;
   static constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   for (int i = 0; i < 4; ++i)
-    for (int k = 1; k <= kMixReach && k < db; ++k) {
+    for (int k = 1; k <= reach && k < db; ++k) {
       const int nx = bx + k * kDir[i][0], ny = by + k * kDir[i][1];
-      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) break;
+      if (outside(k, nx, ny)) break;
       if (cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx] == 0) db = k, jb = plane_index(nx, ny), dir = i;
     }
   nb.mix = false;
-  if (db > kMixReach) return;
+  if (db > reach) return;
   nb.b[0] = by_[jb], nb.b[1] = bu_[jb], nb.b[2] = bv_[jb];
   {  // away from the screen
     const auto& d = kDir[dir ^ 1];
-    for (int k = 1; k <= kMixReach; ++k) {
+    for (int k = 1; k <= reach; ++k) {
       const int nx = bx + k * d[0], ny = by + k * d[1];
-      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) break;
+      if (outside(k, nx, ny)) break;
       const int c = cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx];
       if (c == 0) break;
       if (c != 2) continue;
@@ -1223,6 +1231,25 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   }
   nb.mix = dmax >= 0;
   if (nb.mix) nb.f[0] = by_[jf], nb.f[1] = bu_[jf], nb.f[2] = bv_[jf];
+}
+
+// Is block (bx, by) more screen-like (chroma along the screen's direction) than a block two or
+// four blocks away along its row or column, by more than four sigma of the screen's own noise?
+// Then it is on a mixture's ramp (an edge or a narrow gap, blurred) and is decided per pixel,
+// even inside the silhouette.
+bool Segmenter::mixed_block(int bx, int by) const noexcept {
+  auto along = [&](int x, int y) {
+    const std::size_t j = plane_index(x, y);
+    return ku_ * (bu_[j] - 128) + kv_ * (bv_[j] - 128);
+  };
+  const std::int32_t a = along(bx, by) - std::max(noise_, std::int32_t{4 << 8});
+  for (int r = 2; r <= 4; r += 2) {
+    if (bx - r >= 0 && along(bx - r, by) < a) return true;
+    if (bx + r < cw_ && along(bx + r, by) < a) return true;
+    if (by - r >= 0 && along(bx, by - r) < a) return true;
+    if (by + r < ch_ && along(bx, by + r) < a) return true;
+  }
+  return false;
 }
 
 // Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
@@ -1275,13 +1302,19 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) con
       }
     }
   }
-  if (k == 1 && !nb.mix_done) mix_ends(nb);
-  if (k == 1 && nb.mix) {
+  const bool mixable = opt_.mix_person ? k != 0 : k == 1;
+  if (mixable && !nb.mix_done) mix_ends(nb);
+  if (mixable && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's
-    // share along the line from the one to the other decides, cut at half.
+    // share along the line from the one to the other decides, cut at half. With mix_person,
+    // only a colour on that line (within the noise) is such a mixture: another part of the
+    // person (skin beside a sleeve) keeps the key's class.
     const int fy = nb.f[0] - nb.b[0], fu = nb.f[1] - nb.b[1], fv = nb.f[2] - nb.b[2];
-    const int dot = (yy - nb.b[0]) * fy + (uu - nb.b[1]) * fu + (vv - nb.b[2]) * fv;
-    lean = 2 * dot < fy * fy + fu * fu + fv * fv;
+    const int cy = yy - nb.b[0], cu = uu - nb.b[1], cv = vv - nb.b[2];
+    const int dot = cy * fy + cu * fu + cv * fv, dd = fy * fy + fu * fu + fv * fv;
+    // distance^2 from the line x |d|^2 = |c|^2 |d|^2 - dot^2
+    const std::int64_t off = static_cast<std::int64_t>(cy * cy + cu * cu + cv * cv) * dd - static_cast<std::int64_t>(dot) * dot;
+    if (!opt_.mix_person || off <= line_r2_ * dd) lean = 2 * dot < dd;
   }
   if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint
   if (!plate_ || plate_state_ != PlateState::InUse || k == 0 || (k == 1 && nb.mix)) return k;
@@ -1312,6 +1345,11 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     if (border_[root] || area_[root] > max_hole) continue;
     std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 1, gaps_[g].x1 - gaps_[g].x0 + 1);
   }
+  win_x0_ = bx0, win_y0_ = by0, win_x1_ = bx1, win_y1_ = by1;
+  {  // a mixture's colour is on its line within 4 sigma of the pixel noise in each of Y, U, V
+    const double sp = 4 * 2 * std::max(screen_.noise, 1.0);  // pixel noise: twice a block mean's
+    line_r2_ = static_cast<std::int64_t>(std::ceil(3 * sp * sp));
+  }
   std::uint8_t* m = out.mask.data.data();
   const std::uint8_t* cls = tmp_.data();  // the blocks' classes (classify_blocks())
   const int w = w_, h = h_;
@@ -1337,7 +1375,8 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       // Filled without a look at its pixels: a kept block inside the component that is not
       // uncertain (sure person, or a filled hole). Uncertain blocks (a blurred band) are
       // decided per pixel wherever they are.
-      const bool inner = self && n == 8 && cls[static_cast<std::size_t>(by + 1) * s + 1 + bx] != 1;
+      const int cb = cls[static_cast<std::size_t>(by + 1) * s + 1 + bx];
+      const bool inner = self && n == 8 && cb != 1 && !(cb == 2 && opt_.mix_person && mixed_block(bx, by));
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
       if (!inner) neighbours(bx, by, nb);
       bool any = false;

@@ -39,6 +39,16 @@ struct SegmentOptions {
   // (its 90th percentile) is not sure background / is sure person.
   double spill_unsure = 1.2;
   double spill_person = 1.5;
+  // Mixtures beyond the key's uncertain band. A pixel is decided as a mixture of the screen and
+  // the person (cut at half) wherever it lies on the line between the two within the screen's
+  // noise, sure person by the key included (motion blur mixes a red shirt with green screen into
+  // a dull colour the key calls person), and blocks inside the silhouette that are more
+  // screen-like than a block nearby are decided per pixel (a narrow gap between the legs or
+  // beside an arm, blurred, has no pure screen in it). The screen's end is then also searched
+  // up to mix_reach blocks away within the person's box. Off: only uncertain pixels next to the
+  // screen are mixtures (as before).
+  bool mix_person = true;
+  int mix_reach = 16;
   int min_person_pixels = 400;  // smaller components are noise; none left -> no person
   int max_hole_pixels = 600;    // background islands inside the person up to this are filled
   bool denoise = true;          // 3x3 majority (sure = 1, uncertain = 1/2) before labelling
@@ -148,6 +158,9 @@ class Segmenter {
     int b[3], f[3];
   };
   static constexpr int kMixReach = 8;
+  int win_x0_ = 0, win_y0_ = 0, win_x1_ = -1, win_y1_ = -1;  // refine()'s blocks: the far mixture search
+  std::int64_t line_r2_ = 0;  // a mixture's squared distance from its line, bound (x 1)
+  bool mixed_block(int bx, int by) const noexcept;
   void neighbours(int bx, int by, Neighbours& nb) const noexcept;
   void mix_ends(Neighbours& nb) const noexcept;
   int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept;
