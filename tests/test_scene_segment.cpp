@@ -129,19 +129,15 @@ TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
   compose_scene(down, &down_parts, so, frame, truth);
   Nv12Image nv;
   bgr_to_nv12(frame, nv);
-  Segmenter seg(640, 480);
-  Silhouette sil;
-  ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
-  const double bgr = mask_iou(sil.mask, truth);
-  ASSERT_TRUE(seg.segment(nv.view(), sil));
-  const double yuv = mask_iou(sil.mask, truth);
-  SegmentOptions off;
-  off.mix_person = false;
-  Segmenter old(640, 480, off);
-  ASSERT_TRUE(old.segment(frame.view_bgr(), sil));
-  const double bgr_off = mask_iou(sil.mask, truth);
-  ASSERT_TRUE(old.segment(nv.view(), sil));
-  const double yuv_off = mask_iou(sil.mask, truth);
+  auto iou = [&](bool rule, bool nv12) {
+    SegmentOptions o;
+    o.mix_person = rule;
+    Segmenter seg(640, 480, o);
+    Silhouette sil;
+    EXPECT_TRUE(seg.segment(nv12 ? nv.view() : frame.view_bgr(), sil));
+    return mask_iou(sil.mask, truth);
+  };
+  const double bgr = iou(true, false), yuv = iou(true, true), bgr_off = iou(false, false), yuv_off = iou(false, true);
   std::printf("blurred, arms down: BGR %.3f (rule off %.3f), NV12 %.3f (%.3f)\n", bgr, bgr_off, yuv, yuv_off);
   EXPECT_GE(bgr, 0.93);
   EXPECT_GE(yuv, 0.90);
