@@ -4,6 +4,7 @@
 //   ./build/bench/segment_iou [--frames DIR CONDITION]   (writes that condition's frames as PNG)
 //   ./build/bench/segment_iou --list CONDITION   (also prints every frame's IoU of that condition)
 //   ./build/bench/segment_iou --only C1,C2   (only these conditions: for quick looks)
+//   ./build/bench/segment_iou --mix-person   (the "new" columns with SegmentOptions::mix_person)
 //   ./build/bench/segment_iou --digest   (also prints an FNV-1a digest of every mask of every
 //                                         column: a speed change must leave it unchanged)
 //
@@ -126,7 +127,7 @@ const char* kColumnNames[kColumns] = {"old BGR", "new BGR", "new NV12", "new+pla
 
 int main(int argc, char** argv) {
   std::string dump_dir, dump_cond, list_cond, only;
-  bool digest = false;
+  bool digest = false, mix_person = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--frames") == 0 && i + 2 < argc) {
       dump_dir = argv[++i], dump_cond = argv[++i];
@@ -134,10 +135,12 @@ int main(int argc, char** argv) {
       digest = true;
     } else if (std::strcmp(argv[i], "--list") == 0 && i + 1 < argc) {
       list_cond = argv[++i];
+    } else if (std::strcmp(argv[i], "--mix-person") == 0) {
+      mix_person = true;
     } else if (std::strcmp(argv[i], "--only") == 0 && i + 1 < argc) {
       only = std::string(",") + argv[++i] + ",";
     } else {
-      std::fprintf(stderr, "usage: segment_iou [--frames DIR CONDITION] [--list CONDITION] [--only C1,C2,...] [--digest]\n");
+      std::fprintf(stderr, "usage: segment_iou [--frames DIR CONDITION] [--list CONDITION] [--only C1,C2,...] [--digest] [--mix-person]\n");
       return 2;
     }
   }
@@ -160,8 +163,9 @@ int main(int argc, char** argv) {
   for (int c = 0; c < kColumns; ++c) std::printf(" | %7s %8s", "median", "worst");
   std::printf("\n");
   Stat hard_all[kColumns], hard_tune[kColumns], hard_held[kColumns], clean_all[kColumns];
-  SegmentOptions legacy;
+  SegmentOptions legacy, opts;
   legacy.legacy = true;
+  opts.mix_person = mix_person;
   Nv12Image nv;
   std::uint64_t hash[kColumns];
   std::fill(hash, hash + kColumns, 14695981039346656037ULL);
@@ -212,7 +216,8 @@ int main(int argc, char** argv) {
       }
       Silhouette sil;
       double r[kColumns];
-      Segmenter old_seg(cam.width, cam.height, legacy), seg(cam.width, cam.height), pseg(cam.width, cam.height);
+      Segmenter old_seg(cam.width, cam.height, legacy), seg(cam.width, cam.height, opts),
+          pseg(cam.width, cam.height, opts);
       pseg.set_plate(&plate);
       old_seg.segment(bgr.view_bgr(), sil), r[0] = mask_iou(sil.mask, truth), fold(hash[0], sil);
       seg.segment(bgr.view_bgr(), sil), r[1] = mask_iou(sil.mask, truth), fold(hash[1], sil);

@@ -72,6 +72,9 @@ struct DaemonConfig {
   // A foreground that stands still this long while no posture matches it (furniture moved in
   // after the plate was made) is learned into the plate; 0 = never.
   int absorb_still_s = 30;
+  // SegmentOptions::mix_person: blurred limbs and gaps are cut as mixtures of screen and person
+  // (for fast motion or long exposures; about 1.5 times the segmentation cost).
+  bool mix_person = false;
   struct Rect4 {
     int x = 0, y = 0, width = 0, height = 0;
   };

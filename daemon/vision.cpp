@@ -28,6 +28,7 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
   po.tracker.appearance.weight = static_cast<Score>(std::lround(cfg.colour_weight * kScoreOne));
   if (cfg.colour_weight == 0) po.tracker.appearance.facing_weight = 0;  // colour off: silhouette only
   po.tracker.turn_cost = static_cast<Score>(std::lround(cfg.turn_cost * kScoreOne));
+  po.segment.mix_person = cfg.mix_person;
   return po;
 }
 }  // namespace

@@ -171,4 +171,11 @@ TEST(DaemonConfig, SegmentSection) {
   auto negative = parse_config(std::string(kMin) + "[segment]\nabsorb_still_s = -1\n", "box.toml");
   ASSERT_FALSE(negative.ok());
   EXPECT_NE(negative.error().find("box.toml:4: segment.absorb_still_s"), std::string::npos) << negative.error();
+  EXPECT_FALSE(mask->mix_person);  // the default
+  auto mix = parse_config(std::string(kMin) + "[segment]\nmix_person = true\n", "box.toml");
+  ASSERT_TRUE(mix.ok()) << mix.error();
+  EXPECT_TRUE(mix->mix_person);
+  auto mix_bad = parse_config(std::string(kMin) + "[segment]\nmix_person = 1\n", "box.toml");
+  ASSERT_FALSE(mix_bad.ok());
+  EXPECT_NE(mix_bad.error().find("box.toml:4: segment.mix_person"), std::string::npos) << mix_bad.error();
 }

@@ -115,6 +115,36 @@ TEST_F(SceneTest, MotionBlurredEdgesAreCutNearHalfCoverage) {
   EXPECT_GE(mask_iou(sil.mask, truth), 0.87);
 }
 
+// Motion blur with the arms down: the narrow gaps between the arms and the body and between the
+// legs, blurred, hold no pure screen, and the blurred red shirt and purple trousers are a dull
+// colour the key calls sure person. A pixel on the line between the screen and the person is
+// their mixture, cut at half, sure person or not; with the rule off the gaps are kept whole.
+TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
+  const Skeleton s = test::cmu_person(true);
+  const BodyModel model(s);
+  Image8 down, down_parts;
+  SilhouetteRenderer(model, CameraModel{}).render(test::rest_points(s), down, &down_parts);
+  SceneOptions so;
+  so.motion_blur = 12;
+  compose_scene(down, &down_parts, so, frame, truth);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  auto iou = [&](bool rule, bool nv12) {
+    SegmentOptions o;
+    o.mix_person = rule;
+    Segmenter seg(640, 480, o);
+    Silhouette sil;
+    EXPECT_TRUE(seg.segment(nv12 ? nv.view() : frame.view_bgr(), sil));
+    return mask_iou(sil.mask, truth);
+  };
+  const double bgr = iou(true, false), yuv = iou(true, true), bgr_off = iou(false, false), yuv_off = iou(false, true);
+  std::printf("blurred, arms down: BGR %.3f (rule off %.3f), NV12 %.3f (%.3f)\n", bgr, bgr_off, yuv, yuv_off);
+  EXPECT_GE(bgr, 0.93);
+  EXPECT_GE(yuv, 0.90);
+  EXPECT_GT(bgr, bgr_off + 0.02);
+  EXPECT_GE(yuv, yuv_off);
+}
+
 TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {
   for (int k = 0; k < 2; ++k) {
     SceneOptions so;
@@ -341,4 +371,43 @@ TEST_F(SceneTest, IgnoreMaskFromPgm) {
   EXPECT_NE(cut.error().find("truncated"), std::string::npos) << cut.error();
   EXPECT_FALSE(load_ignore_mask(path + ".none", 640, 480).ok());
   std::remove(path.c_str());
+}
+
+// A screen whose lower half is lit at a third makes two chroma clusters, and either may win
+// the screen estimate in a frame: which one depends on what the person covers. The plate of
+// that screen stays in use over a sequence with the person at many places (the plate and the
+// live frame are compared at the same places of the screen, not by their winning clusters).
+TEST_F(SceneTest, HalfLitScreenPlateIsNotStaleWhereverThePersonStands) {
+  SceneOptions so;
+  so.half_light = 1.0 / 3;
+  const CleanPlate plate = plate_of(so);
+  Segmenter seg(640, 480);
+  ASSERT_TRUE(seg.set_plate(&plate));
+  Silhouette sil;
+  int frames = 0, stale = 0, lit = 0, dim = 0;
+  for (int dy = -150; dy <= 150; dy += 50)
+    for (int dx = -240; dx <= 240; dx += 80) {
+      Image8 moved(640, 480, 1, 0), mparts(640, 480, 1, 0);
+      for (int y = 0; y < 480; ++y)
+        for (int x = 0; x < 640; ++x) {
+          const int sx = x - dx, sy = y - dy;
+          if (sx < 0 || sy < 0 || sx >= 640 || sy >= 480) continue;
+          moved.row(y)[x] = mask.row(sy)[sx], mparts.row(y)[x] = parts.row(sy)[sx];
+        }
+      so.seed = static_cast<unsigned>(7 + frames);
+      compose_scene(moved, &mparts, so, frame, truth);
+      seg.segment(frame.view_bgr(), sil);
+      ++frames;
+      stale += seg.plate_state() == PlateState::Stale;
+      (seg.screen().y > 60 ? lit : dim) += 1;  // the lit half's luma is about 104, the dim one's 43
+      EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << dx << " " << dy;
+    }
+  EXPECT_GT(lit, 0);  // both clusters won some frames: the sequence tests what it says
+  EXPECT_GT(dim, 0);
+  EXPECT_EQ(stale, 0) << "of " << frames;
+  // The whole screen dimmed to a third after the plate was learned is another lighting: stale.
+  so.screen_gain = 1.0 / 3;
+  compose_scene(mask, &parts, so, frame, truth);
+  seg.segment(frame.view_bgr(), sil);
+  EXPECT_EQ(seg.plate_state(), PlateState::Stale);
 }

@@ -27,7 +27,9 @@
 //  5. edge refinement: sure blocks inside the kept component are filled, uncertain ones and
 //     blocks on its edge are decided per pixel (full-resolution luma; in BGR full-resolution
 //     colour); an uncertain pixel between a sure-background and a sure-person block is taken
-//     as a mixture of the two (an edge, motion blur) and cut at half.
+//     as a mixture of the two (an edge, motion blur) and cut at half; with mix_person so is a
+//     sure-person pixel whose colour lies on that line, and sure-person blocks on a chroma ramp
+//     towards the screen (a blurred narrow gap) are decided per pixel instead of filled.
 // The legacy key (G - max(R, B), largest component, full resolution) stays for comparison.
 //
 // Legacy YUV frames (I420, NV12): the same test on RGB reconstructed with BT.601 limited-range
@@ -651,6 +653,46 @@ void Segmenter::estimate_screen() noexcept {
   min_along_ = static_cast<std::int32_t>(std::lround(std::max(3.0, 0.15 * len) * 256));
 }
 
+// The live screen against the plate's at the same places: over the screen model's samples that
+// the live key calls sure screen, the medians of the chroma offset (live - plate) and of the
+// luma gain that brings the live frame to the plate's exposure. Not the two screen models'
+// colours: where the screen is lit unevenly (half of it by its own lights) it makes two chroma
+// clusters, and which one wins the estimate depends on what the person covers. False (nothing
+// set) when fewer than 16 samples match.
+bool Segmenter::match_plate() noexcept {
+  std::uint16_t hu[256] = {}, hv[256] = {}, hg[256] = {};  // offset + 128; gain in 1/64
+  const std::uint8_t* py = plate_->block_y();
+  const std::uint8_t* pu = plate_->u_mean();
+  const std::uint8_t* pv = plate_->v_mean();
+  int n = 0;
+  for (int by = 0; by < ch_; by += 2) {  // estimate_screen()'s samples
+    const bool edge_row = by < 4 || by >= ch_ - 4;
+    for (int bx = 0; bx < cw_;) {
+      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
+      if (edge || by % 8 == 0) {
+        const std::size_t j = static_cast<std::size_t>(by) * cw_ + bx;
+        const int y = by_[j], u = bu_[j], v = bv_[j];
+        if (key_class(y, u, v) == 0 && py[j] > 20 && y > 20) {
+          ++hu[std::clamp(u - pu[j] + 128, 0, 255)], ++hv[std::clamp(v - pv[j] + 128, 0, 255)];
+          ++hg[std::clamp(((py[j] - 16) * 64 + (y - 16) / 2) / (y - 16), 0, 255)];
+          ++n;
+        }
+      }
+      bx += edge ? 2 : 8;
+    }
+  }
+  if (n < 16) return false;
+  auto median = [n](const std::uint16_t* h) {
+    int acc = 0, i = 0;
+    for (; i < 255; ++i)
+      if ((acc += h[i]) * 2 >= n) break;
+    return i;
+  };
+  plate_du_ = median(hu) - 128, plate_dv_ = median(hv) - 128;
+  plate_gain_ = std::clamp(median(hg) * 4, 128, 512);
+  return true;
+}
+
 // Key class of one sample: 0 sure background, 1 uncertain, 2 sure person.
 inline int Segmenter::key_class(int y, int u, int v) const noexcept {
   const std::int32_t cu = u - 128, cv = v - 128;
@@ -1166,23 +1208,29 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   nb.mix_done = true;
   const int bx = nb.bx, by = nb.by;
   const std::uint8_t* cls = tmp_.data();
-  int db = kMixReach + 1, dmax = -1, dir = 0;
+  // Beyond kMixReach only inside refine()'s blocks (the person's box), which the region holds.
+  const int reach = opt_.mix_person ? std::max<int>(kMixReach, opt_.mix_reach) : kMixReach;
+  auto outside = [&](int k, int nx, int ny) {
+    return nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_ ||
+           (k > kMixReach && (nx < win_x0_ || nx > win_x1_ || ny < win_y0_ || ny > win_y1_));
+  };
+  int db = reach + 1, dmax = -1, dir = 0;
   std::size_t jb = 0, jf = 0;
   static constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   for (int i = 0; i < 4; ++i)
-    for (int k = 1; k <= kMixReach && k < db; ++k) {
+    for (int k = 1; k <= reach && k < db; ++k) {
       const int nx = bx + k * kDir[i][0], ny = by + k * kDir[i][1];
-      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) break;
+      if (outside(k, nx, ny)) break;
       if (cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx] == 0) db = k, jb = plane_index(nx, ny), dir = i;
     }
   nb.mix = false;
-  if (db > kMixReach) return;
+  if (db > reach) return;
   nb.b[0] = by_[jb], nb.b[1] = bu_[jb], nb.b[2] = bv_[jb];
   {  // away from the screen
     const auto& d = kDir[dir ^ 1];
-    for (int k = 1; k <= kMixReach; ++k) {
+    for (int k = 1; k <= reach; ++k) {
       const int nx = bx + k * d[0], ny = by + k * d[1];
-      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) break;
+      if (outside(k, nx, ny)) break;
       const int c = cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx];
       if (c == 0) break;
       if (c != 2) continue;
@@ -1194,6 +1242,25 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   }
   nb.mix = dmax >= 0;
   if (nb.mix) nb.f[0] = by_[jf], nb.f[1] = bu_[jf], nb.f[2] = bv_[jf];
+}
+
+// Is block (bx, by) more screen-like (chroma along the screen's direction) than a block two or
+// four blocks away along its row or column, by more than four sigma of the screen's own noise?
+// Then it is on a mixture's ramp (an edge or a narrow gap, blurred) and is decided per pixel,
+// even inside the silhouette.
+bool Segmenter::mixed_block(int bx, int by) const noexcept {
+  auto along = [&](int x, int y) {
+    const std::size_t j = plane_index(x, y);
+    return ku_ * (bu_[j] - 128) + kv_ * (bv_[j] - 128);
+  };
+  const std::int32_t a = along(bx, by) - std::max(noise_, std::int32_t{4 << 8});
+  for (int r = 2; r <= 4; r += 2) {
+    if (bx - r >= 0 && along(bx - r, by) < a) return true;
+    if (bx + r < cw_ && along(bx + r, by) < a) return true;
+    if (by - r >= 0 && along(bx, by - r) < a) return true;
+    if (by + r < ch_ && along(bx, by + r) < a) return true;
+  }
+  return false;
 }
 
 // Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
@@ -1246,13 +1313,19 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) con
       }
     }
   }
-  if (k == 1 && !nb.mix_done) mix_ends(nb);
-  if (k == 1 && nb.mix) {
+  const bool mixable = opt_.mix_person ? k != 0 : k == 1;
+  if (mixable && !nb.mix_done) mix_ends(nb);
+  if (mixable && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's
-    // share along the line from the one to the other decides, cut at half.
+    // share along the line from the one to the other decides, cut at half. With mix_person,
+    // only a colour on that line (within the noise) is such a mixture: another part of the
+    // person (skin beside a sleeve) keeps the key's class.
     const int fy = nb.f[0] - nb.b[0], fu = nb.f[1] - nb.b[1], fv = nb.f[2] - nb.b[2];
-    const int dot = (yy - nb.b[0]) * fy + (uu - nb.b[1]) * fu + (vv - nb.b[2]) * fv;
-    lean = 2 * dot < fy * fy + fu * fu + fv * fv;
+    const int cy = yy - nb.b[0], cu = uu - nb.b[1], cv = vv - nb.b[2];
+    const int dot = cy * fy + cu * fu + cv * fv, dd = fy * fy + fu * fu + fv * fv;
+    // distance^2 from the line x |d|^2 = |c|^2 |d|^2 - dot^2
+    const std::int64_t off = static_cast<std::int64_t>(cy * cy + cu * cu + cv * cv) * dd - static_cast<std::int64_t>(dot) * dot;
+    if (!opt_.mix_person || off <= line_r2_ * dd) lean = 2 * dot < dd;
   }
   if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint
   if (!plate_ || plate_state_ != PlateState::InUse || k == 0 || (k == 1 && nb.mix)) return k;
@@ -1287,6 +1360,11 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     std::fill(terms_.begin(), terms_.end(), 0);
     stamp_ = 1;
   }
+  win_x0_ = bx0, win_y0_ = by0, win_x1_ = bx1, win_y1_ = by1;
+  {  // a mixture's colour is on its line within 4 sigma of the pixel noise in each of Y, U, V
+    const double sp = 4 * 2 * std::max(screen_.noise, 1.0);  // pixel noise: twice a block mean's
+    line_r2_ = static_cast<std::int64_t>(std::ceil(3 * sp * sp));
+  }
   std::uint8_t* m = out.mask.data.data();
   const std::uint8_t* cls = tmp_.data();  // the blocks' classes (classify_blocks())
   const int w = w_, h = h_;
@@ -1312,7 +1390,8 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       // Filled without a look at its pixels: a kept block inside the component that is not
       // uncertain (sure person, or a filled hole). Uncertain blocks (a blurred band) are
       // decided per pixel wherever they are.
-      const bool inner = self && n == 8 && cls[static_cast<std::size_t>(by + 1) * s + 1 + bx] != 1;
+      const int cb = cls[static_cast<std::size_t>(by + 1) * s + 1 + bx];
+      const bool inner = self && n == 8 && cb != 1 && !(cb == 2 && opt_.mix_person && mixed_block(bx, by));
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
       if (!inner) neighbours(bx, by, nb);
       bool any = false;
@@ -1423,8 +1502,10 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     // Follow white balance and exposure: the live screen against the plate's.
     const ScreenModel& ps = plate_->screen();
     if (screen_.valid && ps.valid) {
-      plate_du_ = screen_.u - ps.u, plate_dv_ = screen_.v - ps.v;
-      plate_gain_ = std::clamp((std::max(ps.y - 16, 4) << 8) / std::max(screen_.y - 16, 4), 128, 512);
+      if (!match_plate()) {
+        plate_du_ = screen_.u - ps.u, plate_dv_ = screen_.v - ps.v;
+        plate_gain_ = std::clamp((std::max(ps.y - 16, 4) << 8) / std::max(screen_.y - 16, 4), 128, 512);
+      }
       // More than a white-balance or exposure change: another screen colour or lighting.
       if (std::abs(plate_du_) + std::abs(plate_dv_) > 24 || plate_gain_ < 160 || plate_gain_ > 420)
         plate_state_ = PlateState::Stale;
