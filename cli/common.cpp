@@ -15,6 +15,19 @@ int fail(const std::string& msg) {
   return kExitFail;
 }
 
+int write_text_file(const std::string& path, const std::function<void(std::FILE*)>& write) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) return fail(tmp + ": cannot create");
+  write(f);
+  const bool ok = !std::ferror(f);
+  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return fail(path + ": cannot write");
+  }
+  return 0;
+}
+
 ProgressLine::ProgressLine() : tty_(isatty(2) != 0) {}
 
 void ProgressLine::operator()(const char* stage, int done, int total) {

@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,11 @@ constexpr double kGeneratedSeconds = 5;
 
 // Prints "posegraph: error: MSG" on stderr; returns kExitFail.
 int fail(const std::string& msg);
+
+// Writes a text file through `write` to PATH.tmp, then renames it over `path`: a reader never
+// sees half a file, and a failed write leaves neither file behind. 0, or fail()'s code naming
+// the file.
+int write_text_file(const std::string& path, const std::function<void(std::FILE*)>& write);
 
 // Progress on stderr, redrawn in place on a terminal, one line per stage otherwise.
 class ProgressLine {

@@ -79,23 +79,17 @@ struct EvalArgs {
   bool assume_facing = false;
 };
 
-// One row per clip and frame; written to a temporary file and renamed.
+// One row per clip and frame.
 int write_trace(const std::string& path, const std::vector<ClipEval>& rows) {
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) return fail(tmp + ": cannot create");
-  std::fprintf(f, "clip,frame,node,truth_heading,path_heading,heading_wrong,path_mm,single_mm,oracle_mm,swap_mm\n");
-  for (const auto& r : rows)
-    for (std::size_t i = 0; i < r.trace.size(); ++i) {
-      const EvalFrame& e = r.trace[i];
-      std::fprintf(f, "%s,%zu,%u,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f\n", r.name.c_str(), i, e.node, e.truth_heading,
-                   e.path_heading, e.heading_wrong ? 1 : 0, e.path_mm, e.single_mm, e.oracle_mm, e.swap_mm);
-    }
-  if (std::fclose(f) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return fail(path + ": cannot write");
-  }
-  return 0;
+  return write_text_file(path, [&](std::FILE* f) {
+    std::fprintf(f, "clip,frame,node,truth_heading,path_heading,heading_wrong,path_mm,single_mm,oracle_mm,swap_mm\n");
+    for (const auto& r : rows)
+      for (std::size_t i = 0; i < r.trace.size(); ++i) {
+        const EvalFrame& e = r.trace[i];
+        std::fprintf(f, "%s,%zu,%u,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f\n", r.name.c_str(), i, e.node, e.truth_heading,
+                     e.path_heading, e.heading_wrong ? 1 : 0, e.path_mm, e.single_mm, e.oracle_mm, e.swap_mm);
+      }
+  });
 }
 
 int run_eval(const EvalArgs& a) {

@@ -77,17 +77,14 @@ void write_preview(const std::string& dir, std::int64_t index, const cv::Mat& in
   cv::imwrite((fs::path(dir) / name).string(), small);
 }
 
-// frame,node,score,status per output; written to a temporary file and renamed.
+// frame,node,score,status per output.
 int write_csv(const std::string& path, const std::vector<TrackOutput>& outs) {
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) return fail(tmp + ": cannot create");
-  std::fprintf(f, "frame,node,score,status\n");
-  for (const auto& x : outs)
-    std::fprintf(f, "%lld,%u,%.4f,%s\n", static_cast<long long>(x.frame), x.node, score_to_double(x.score),
-                 track_status_name(x.status));
-  if (std::fclose(f) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) return fail(path + ": cannot write");
-  return 0;
+  return write_text_file(path, [&](std::FILE* f) {
+    std::fprintf(f, "frame,node,score,status\n");
+    for (const auto& x : outs)
+      std::fprintf(f, "%lld,%u,%.4f,%s\n", static_cast<long long>(x.frame), x.node, score_to_double(x.score),
+                   track_status_name(x.status));
+  });
 }
 
 }  // namespace
