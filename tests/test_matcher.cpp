@@ -279,3 +279,75 @@ TEST(MatcherKernels, ScoresAndCascadeBitIdenticalToScalar) {
     }
   }
 }
+
+// dot_coarse (the bound's int16 multiply-adds) equals the scalar sum wherever every value is a
+// possible coarse sum (0 to kCoarseMax), for every length and alignment, and past 2^32.
+TEST(MatcherKernels, CoarseKernelEqualsScalarOnBlockSums) {
+  std::mt19937 rng(31);
+  std::uniform_int_distribution<int> block(0, kCoarseMax);
+  std::vector<std::uint16_t> a(3072 + 8), b(3072 + 8);
+  for (auto& x : a) x = static_cast<std::uint16_t>(block(rng));
+  for (auto& x : b) x = static_cast<std::uint16_t>(block(rng));
+  for (const MatcherKernel* k : all_kernels())
+    for (int n : test_lengths())
+      for (int oa : {0, 1, 3, 8})
+        for (int ob : {0, 1, 5})
+          ASSERT_EQ(k->dot_coarse(a.data() + oa, b.data() + ob, n), dot_u16_scalar(a.data() + oa, b.data() + ob, n))
+              << k->name << " n=" << n << " offsets " << oa << "," << ob;
+  // Every product at its largest: the 32-bit lanes are widened before they could overflow.
+  std::vector<std::uint16_t> top(70000, static_cast<std::uint16_t>(kCoarseMax));
+  for (const MatcherKernel* k : all_kernels())
+    for (int n : {96, 511, 512, 513, 1023, 1024, 1025, 8200, 70000})
+      EXPECT_EQ(k->dot_coarse(top.data(), top.data(), n), static_cast<std::uint64_t>(n) * kCoarseMax * kCoarseMax)
+          << k->name << " n=" << n;
+}
+
+// A graph whose stored coarse sums (a version-2 file's) exceed kCoarseMax: the matcher notices at
+// construction and bounds with dot_u16, so every kernel still gives the scalar matcher's output.
+TEST(MatcherKernels, CoarseSumsOutOfRangeFallBackToTheWideKernel) {
+  const CanonicalSize size{32, 48};
+  const int nodes = 60;
+  auto built = make_graph(test::small_contents(nodes, size, 7), 2);
+  ASSERT_TRUE(built.ok()) << built.error();
+  for (const MatcherKernel* k : all_kernels()) EXPECT_TRUE(Matcher(*built, *k).coarse_in_range()) << k->name;
+  std::vector<std::uint8_t> bytes(built->bytes().begin(), built->bytes().end());
+  const std::size_t at = static_cast<std::size_t>(reinterpret_cast<const std::uint8_t*>(built->coarse(5)) -
+                                                  built->bytes().data());
+  ASSERT_LT(at + 2 * static_cast<std::size_t>(built->coarse_count()), bytes.size());
+  for (int i = 0; i < built->coarse_count(); i += 3) {  // 65535: -1 to a signed multiply
+    bytes[at + 2 * static_cast<std::size_t>(i)] = 0xff;
+    bytes[at + 2 * static_cast<std::size_t>(i) + 1] = 0xff;
+  }
+  seal_graph_bytes(bytes);
+  auto g = Graph::from_bytes(std::move(bytes), "patched.pgraph");
+  ASSERT_TRUE(g.ok()) << g.error();
+  ASSERT_EQ(g->coarse(5)[0], 65535);
+  const MatcherKernel* scalar = find_matcher_kernel("scalar");
+  ASSERT_NE(scalar, nullptr);
+  std::mt19937 rng(3);
+  std::vector<std::uint8_t> in(static_cast<std::size_t>(size.pixels()));
+  std::vector<std::uint32_t> cand(nodes);
+  for (int i = 0; i < nodes; ++i) cand[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(i);
+  for (int t = 0; t < 4; ++t) {
+    test::smooth_image(rng, size, in.data());
+    Matcher ref(*g, *scalar);
+    ref.set_input(in);
+    std::vector<Scored> want(nodes);
+    CascadeCounters want_cc;
+    const int want_k = ref.score_candidates(cand, kScoreOne / 10, want, &want_cc);
+    for (const MatcherKernel* k : all_kernels()) {
+      Matcher m(*g, *k);
+      EXPECT_FALSE(m.coarse_in_range()) << k->name;
+      m.set_input(in);
+      std::vector<Scored> out(nodes);
+      CascadeCounters cc;
+      ASSERT_EQ(m.score_candidates(cand, kScoreOne / 10, out, &cc), want_k) << k->name;
+      for (int i = 0; i < want_k; ++i) {
+        EXPECT_EQ(out[static_cast<std::size_t>(i)].node, want[static_cast<std::size_t>(i)].node) << k->name;
+        EXPECT_EQ(out[static_cast<std::size_t>(i)].score, want[static_cast<std::size_t>(i)].score) << k->name;
+      }
+      EXPECT_EQ(cc.coarse_rejected, want_cc.coarse_rejected) << k->name;
+      EXPECT_EQ(cc.full, want_cc.full) << k->name;
+    }
+  }
+}

@@ -7,6 +7,9 @@
 //   dot_u8:  sum a[i] * b[i] over uint8, in uint32 (exact for n < 66,000)
 //   dot_u16: sum a[i] * b[i] over uint16, each product in uint32, summed in uint64 (the coarse
 //            level: 4x4 block sums, at most 4080, but every kernel is exact for any uint16)
+//   dot_coarse: the same sum for values at most kCoarseMax (4080) only: int16 multiply-adds
+//            (SSE2/AVX2 pmaddwd, NEON vmlal) into 32-bit lanes, widened to 64 bits every 64
+//            steps (64 x 2 x 4080^2 < 2^31), so exact for any n
 //
 // Which kernels exist is decided here from the compiler's predefined macros, so that every
 // translation unit agrees:
@@ -54,14 +57,17 @@ namespace posegraph::kernels {
 #if POSEGRAPH_KERNELS_X86
 std::uint32_t dot_u8_sse2(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
 std::uint64_t dot_u16_sse2(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
+std::uint64_t dot_coarse_sse2(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
 std::uint32_t dot_u8_avx2(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
 std::uint64_t dot_u16_avx2(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
+std::uint64_t dot_coarse_avx2(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
 bool cpu_has_avx2() noexcept;
 #endif
 
 #if POSEGRAPH_KERNELS_NEON
 std::uint32_t dot_u8_neon(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
 std::uint64_t dot_u16_neon(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
+std::uint64_t dot_coarse_neon(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
 bool cpu_has_neon() noexcept;  // true unless POSEGRAPH_NEON_RUNTIME_CHECK and the CPU lacks it
 #endif
 

@@ -52,16 +52,16 @@ struct KernelEntry {
 
 // Reference first, then in increasing order of preference.
 constexpr KernelEntry kKernels[] = {
-    {{"scalar", &dot_u8_scalar, &dot_u16_scalar}, &always},
+    {{"scalar", &dot_u8_scalar, &dot_u16_scalar, &dot_u16_scalar}, &always},
 #if POSEGRAPH_KERNELS_X86
-    {{"sse2", &kernels::dot_u8_sse2, &kernels::dot_u16_sse2}, &always},
-    {{"avx2", &kernels::dot_u8_avx2, &kernels::dot_u16_avx2}, &kernels::cpu_has_avx2},
+    {{"sse2", &kernels::dot_u8_sse2, &kernels::dot_u16_sse2, &kernels::dot_coarse_sse2}, &always},
+    {{"avx2", &kernels::dot_u8_avx2, &kernels::dot_u16_avx2, &kernels::dot_coarse_avx2}, &kernels::cpu_has_avx2},
 #endif
 #if POSEGRAPH_KERNELS_NEON
-    {{"neon", &kernels::dot_u8_neon, &kernels::dot_u16_neon}, &kernels::cpu_has_neon},
+    {{"neon", &kernels::dot_u8_neon, &kernels::dot_u16_neon, &kernels::dot_coarse_neon}, &kernels::cpu_has_neon},
 #endif
 #if POSEGRAPH_KERNELS_NEON_DOTPROD
-    {{"neon_dotprod", &kernels::dot_u8_neon_dotprod, &kernels::dot_u16_neon}, &always},
+    {{"neon_dotprod", &kernels::dot_u8_neon_dotprod, &kernels::dot_u16_neon, &kernels::dot_coarse_neon}, &always},
 #endif
 };
 
@@ -126,9 +126,23 @@ std::uint32_t dot_u8(const std::uint8_t* a, const std::uint8_t* b, int n) noexce
 
 Matcher::Matcher(const Graph& g) : Matcher(g, matcher_kernel()) {}
 
+namespace {
+// The frame's own coarse sums are 4x4 block sums of bytes, at most kCoarseMax; the nodes' are
+// too when computed at load, but a version-2 file's stored sums could be anything.
+bool coarse_sums_in_range(const Graph& g) noexcept {
+  const std::uint16_t* c = g.node_count() > 0 ? g.coarse(0) : nullptr;
+  const std::size_t n = static_cast<std::size_t>(g.node_count()) * static_cast<std::size_t>(g.coarse_count());
+  std::uint16_t top = 0;
+  for (std::size_t i = 0; i < n; ++i) top = std::max(top, c[i]);
+  return top <= kCoarseMax;
+}
+}  // namespace
+
 Matcher::Matcher(const Graph& g, const MatcherKernel& kernel)
     : g_(g),
       k_(&kernel),
+      coarse_in_range_(coarse_sums_in_range(g)),
+      dot_coarse_(coarse_in_range_ ? kernel.dot_coarse : kernel.dot_u16),
       n_(g.canonical().pixels()),
       q_(static_cast<std::size_t>(g.image_stride()), 0),
       coarse_(static_cast<std::size_t>(g.coarse_count()), 0),
@@ -165,7 +179,7 @@ double Matcher::upper_bound(int node) const noexcept {
   const NodeStats& b = g_.stats(node);
   if (in_.norm == 0 || b.norm == 0) return 0;
   const std::uint16_t* bc = g_.coarse(node);
-  const std::uint64_t cd = k_->dot_u16(coarse_.data(), bc, static_cast<int>(coarse_.size()));
+  const std::uint64_t cd = dot_coarse_(coarse_.data(), bc, static_cast<int>(coarse_.size()));
   constexpr double m = kCoarseBlock * kCoarseBlock;
   const double sab = (static_cast<double>(cd) +
                       std::sqrt(static_cast<double>(in_.residual) * static_cast<double>(b.residual))) / m;

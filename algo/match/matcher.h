@@ -40,7 +40,13 @@ struct MatcherKernel {
   std::uint32_t (*dot_u8)(const std::uint8_t* a, const std::uint8_t* b, int n) noexcept;
   // sum a[i] * b[i] over n uint16 (the coarse level), each product in uint32, summed in uint64.
   std::uint64_t (*dot_u16)(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
+  // The same sum where every a[i] and b[i] is at most kCoarseMax (what 4x4 block sums of bytes
+  // can be): exact there, and then cheaper (16-bit multiply-adds); beyond it, any result.
+  std::uint64_t (*dot_coarse)(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept;
 };
+
+// The largest coarse sum (16 x 255): below 2^15, so int16 multiply-adds of such sums are exact.
+inline constexpr int kCoarseMax = kCoarseBlock * kCoarseBlock * 255;
 
 // The kernels this binary has and this CPU runs, reference first ("scalar" is always there)
 // and the fastest last.
@@ -82,6 +88,9 @@ class Matcher {
 
   const Graph& graph() const { return g_; }
   const MatcherKernel& kernel() const { return *k_; }
+  // Every node's coarse sums are at most kCoarseMax (checked at construction; a graph file's
+  // stored sums could be anything), so the bound uses the kernel's dot_coarse, else dot_u16.
+  bool coarse_in_range() const noexcept { return coarse_in_range_; }
 
  private:
   Score finish(std::uint64_t sab, const NodeStats& b) const noexcept;
@@ -89,6 +98,8 @@ class Matcher {
 
   const Graph& g_;
   const MatcherKernel* k_;
+  bool coarse_in_range_;
+  std::uint64_t (*dot_coarse_)(const std::uint16_t*, const std::uint16_t*, int) noexcept;
   int n_;
   std::vector<std::uint8_t> q_;
   std::vector<std::uint16_t> coarse_;

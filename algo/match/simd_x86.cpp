@@ -89,6 +89,50 @@ std::uint64_t dot_u16_sse2(const std::uint16_t* a, const std::uint16_t* b, int n
   return s;
 }
 
+// Coarse sums at most kCoarseMax (4080 < 2^15): pmaddwd's signed products are the unsigned ones
+// and each 32-bit lane gains at most 2 x 4080^2 a step, so 64 steps stay below 2^31; the lanes
+// are then widened into 64-bit sums (dot_kernels.h).
+namespace {
+constexpr int kCoarseSteps = 64;
+
+inline __m128i widen_add_epi32(__m128i acc64, __m128i v) {
+  const __m128i zero = _mm_setzero_si128();
+  return _mm_add_epi64(acc64, _mm_add_epi64(_mm_unpacklo_epi32(v, zero), _mm_unpackhi_epi32(v, zero)));
+}
+}  // namespace
+
+std::uint64_t dot_coarse_sse2(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept {
+  __m128i acc64 = _mm_setzero_si128();
+  int i = 0;
+  while (i + 8 <= n) {
+    __m128i acc = _mm_setzero_si128();
+    for (int k = 0; k < kCoarseSteps && i + 8 <= n; ++k, i += 8) acc = _mm_add_epi32(acc, _mm_madd_epi16(load128(a + i), load128(b + i)));
+    acc64 = widen_add_epi32(acc64, acc);
+  }
+  std::uint64_t s = hsum_epi64_sse2(acc64);
+  for (; i < n; ++i) s += static_cast<std::uint32_t>(a[i]) * b[i];
+  return s;
+}
+
+__attribute__((target("avx2"))) std::uint64_t dot_coarse_avx2(const std::uint16_t* a, const std::uint16_t* b,
+                                                              int n) noexcept {
+  __m128i acc64 = _mm_setzero_si128();
+  int i = 0;
+  while (i + 16 <= n) {
+    __m256i acc = _mm256_setzero_si256();
+    for (int k = 0; k < kCoarseSteps && i + 16 <= n; ++k, i += 16)
+      acc = _mm256_add_epi32(acc, _mm256_madd_epi16(load256(a + i), load256(b + i)));
+    acc64 = widen_add_epi32(widen_add_epi32(acc64, _mm256_castsi256_si128(acc)), _mm256_extracti128_si256(acc, 1));
+  }
+  if (i + 8 <= n) {
+    acc64 = widen_add_epi32(acc64, _mm_madd_epi16(load128(a + i), load128(b + i)));
+    i += 8;
+  }
+  std::uint64_t s = hsum_epi64_sse2(acc64);
+  for (; i < n; ++i) s += static_cast<std::uint32_t>(a[i]) * b[i];
+  return s;
+}
+
 __attribute__((target("avx2"))) std::uint32_t dot_u8_avx2(const std::uint8_t* a,
                                                           const std::uint8_t* b, int n) noexcept {
   __m256i acc0 = _mm256_setzero_si256(), acc1 = _mm256_setzero_si256();
