@@ -1,5 +1,6 @@
-// The appearance model's penalty: the vector form (SSE2) gives the same integers as the
-// per-sample tables, for every node, on sample counts that do and do not fill 16-sample blocks.
+// The appearance model's penalty: the vector forms (SSE2 on x86-64, NEON on aarch64, the latter
+// run under qemu-user by the cross build) give the same integers as the per-sample tables, for
+// every node, on sample counts that do and do not fill 16-sample blocks.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -50,6 +51,17 @@ std::vector<std::uint8_t> random_samples(int samples, double covered, std::mt199
 }
 
 }  // namespace
+
+TEST(Appearance, PenaltyIsVectorisedWhereItCanBe) {
+  // Otherwise the comparison below compares the scalar form with itself.
+#if defined(__SSE2__) && defined(__x86_64__)
+  EXPECT_STREQ(AppearanceModel::penalty_form(), "sse2");
+#elif defined(__aarch64__)
+  EXPECT_STREQ(AppearanceModel::penalty_form(), "neon");
+#else
+  EXPECT_STREQ(AppearanceModel::penalty_form(), "scalar");
+#endif
+}
 
 TEST(Appearance, PenaltyEqualsThePerSampleTables) {
   std::mt19937 rng(9);

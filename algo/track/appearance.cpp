@@ -8,6 +8,8 @@
 
 #if defined(__SSE2__) && defined(__x86_64__)
 #include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
 #endif
 
 namespace posegraph {
@@ -137,11 +139,7 @@ Score AppearanceModel::finish(std::uint64_t terms, std::uint64_t facing) const n
   return static_cast<Score>((mean_q15 * opt_.weight + facing_q15 * opt_.facing_weight) >> 15);
 }
 
-#if defined(__SSE2__) && defined(__x86_64__)
-// 16 samples at a time: each label's compare picks its class's cost into a head or a body
-// vector (summed by psadbw), and the label masks count the covered, head, called-head and
-// wrongly called samples (byte counters, folded into 64-bit sums every 128 blocks). The same
-// integers as penalty_scalar(): the same sums, then finish().
+#if (defined(__SSE2__) && defined(__x86_64__)) || defined(__aarch64__)
 namespace {
 constexpr bool every_label_has_a_class() {
   for (int l = 1; l < kPartLabelCount; ++l)
@@ -150,6 +148,14 @@ constexpr bool every_label_has_a_class() {
 }
 static_assert(every_label_has_a_class(), "penalty() counts the labels 1 to kPartLabelCount - 1 as classed");
 }  // namespace
+#endif
+
+#if defined(__SSE2__) && defined(__x86_64__)
+// 16 samples at a time: each label's compare picks its class's cost into a head or a body
+// vector (summed by psadbw), and the label masks count the covered, head, called-head and
+// wrongly called samples (byte counters, folded into 64-bit sums every 128 blocks). The same
+// integers as penalty_scalar(): the same sums, then finish().
+const char* AppearanceModel::penalty_form() noexcept { return "sse2"; }
 
 Score AppearanceModel::penalty(int node) const noexcept {
   const std::uint8_t* parts = g_.parts(node);
@@ -219,7 +225,68 @@ Score AppearanceModel::penalty(int node) const noexcept {
   const std::uint64_t sum = total(body) + w * total(headc), n = n_all - n_head + w * n_head;
   return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
 }
+#elif defined(__aarch64__)
+// NEON, 16 samples at a time: one table look-up gives each label's class, each class's compare
+// selects its cost (bit select), the head and body costs are added pairwise into 16-bit lanes,
+// and byte counters count the covered, head, called-head and wrongly called samples (both
+// folded every 128 blocks: 128 x 2 x 255 and 128 fit). The same integers as penalty_scalar():
+// the same sums, then finish().
+const char* AppearanceModel::penalty_form() noexcept { return "neon"; }
+
+Score AppearanceModel::penalty(int node) const noexcept {
+  const std::uint8_t* parts = g_.parts(node);
+  if (!parts) return 0;
+  const std::size_t pad = static_cast<std::size_t>(padded_);
+  const int blocks = padded_ / 16, bytes = g_.parts_stride();
+  const uint8x16_t lut = vld1q_u8(class_lut_.data()), zero = vdupq_n_u8(0);
+  const uint8x16_t face_c = vdupq_n_u8(static_cast<std::uint8_t>(AppearanceClass::Face));
+  const uint8x16_t hair_c = vdupq_n_u8(static_cast<std::uint8_t>(AppearanceClass::Hair));
+  uint16x8_t body16 = vdupq_n_u16(0), head16 = vdupq_n_u16(0);  // pairwise sums of the costs
+  uint8x16_t n8 = zero, h8 = zero, called8 = zero, wrong8 = zero;  // byte counters (0xff = -1)
+  std::uint64_t body = 0, headc = 0, n_all = 0, n_head = 0, called = 0, wrong = 0;
+  for (int blk = 0; blk < blocks; ++blk) {
+    uint8x8_t p;
+    if (8 * blk + 8 <= bytes) {
+      p = vld1_u8(parts + 8 * blk);
+    } else {  // the node's last bytes: no reading past them
+      std::uint8_t tail[8] = {};
+      std::copy(parts + 8 * blk, parts + bytes, tail);
+      p = vld1_u8(tail);
+    }
+    // The even sample in the low half of the byte.
+    const uint8x8_t lo = vand_u8(p, vdup_n_u8(0x0f)), hi = vshr_n_u8(p, 4);
+    const uint8x16_t cls = vqtbl1q_u8(lut, vcombine_u8(vzip1_u8(lo, hi), vzip2_u8(lo, hi)));
+    const std::size_t at = static_cast<std::size_t>(16 * blk);
+    uint8x16_t cost = zero;
+    for (int c = 1; c < kAppearanceClassCount; ++c)
+      cost = vbslq_u8(vceqq_u8(cls, vdupq_n_u8(static_cast<std::uint8_t>(c))),
+                      vld1q_u8(block_cost_.data() + static_cast<std::size_t>(c) * pad + at), cost);
+    const uint8x16_t face = vceqq_u8(cls, face_c), hair = vceqq_u8(cls, hair_c), head = vorrq_u8(face, hair);
+    head16 = vpadalq_u8(head16, vandq_u8(cost, head));
+    body16 = vpadalq_u8(body16, vbicq_u8(cost, head));
+    const uint8x16_t covered = vld1q_u8(block_masks_.data() + at);
+    n8 = vsubq_u8(n8, vandq_u8(vtstq_u8(cls, cls), covered));
+    h8 = vsubq_u8(h8, vandq_u8(head, covered));
+    if (facing_) {
+      const uint8x16_t ch = vld1q_u8(block_masks_.data() + pad + at), cs = vld1q_u8(block_masks_.data() + 2 * pad + at);
+      called8 = vsubq_u8(called8, vandq_u8(head, vorrq_u8(ch, cs)));
+      wrong8 = vsubq_u8(wrong8, vorrq_u8(vandq_u8(face, ch), vandq_u8(hair, cs)));
+    }
+    if ((blk & 127) == 127 || blk + 1 == blocks) {
+      body += vaddlvq_u16(body16), headc += vaddlvq_u16(head16);
+      n_all += vaddlvq_u8(n8), n_head += vaddlvq_u8(h8), called += vaddlvq_u8(called8), wrong += vaddlvq_u8(wrong8);
+      body16 = head16 = vdupq_n_u16(0);
+      n8 = h8 = called8 = wrong8 = zero;
+    }
+  }
+  // As the per-sample tables sum them: weight x cost in the low word, the weights above.
+  const std::uint64_t w = static_cast<std::uint64_t>(opt_.head_weight);
+  const std::uint64_t sum = body + w * headc, n = n_all - n_head + w * n_head;
+  return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
+}
 #else
+const char* AppearanceModel::penalty_form() noexcept { return "scalar"; }
+
 Score AppearanceModel::penalty(int node) const noexcept { return penalty_scalar(node); }
 #endif
 

@@ -69,9 +69,11 @@ class AppearanceModel {
   // Mean colour cost (Q15, 0 = every visible part matches) of the prepared frame under the
   // node's part labels (head samples head_weight times), times the weight.
   Score penalty(int node) const noexcept;
-  // The same from the per-sample tables, one sample at a time (the form without SSE2; tests
-  // check that the two agree).
+  // The same from the per-sample tables, one sample at a time (the form without SSE2 or NEON;
+  // tests check that the two agree).
   Score penalty_scalar(int node) const noexcept;
+  // Which form penalty() is in this build: "sse2" (x86-64), "neon" (aarch64) or "scalar".
+  static const char* penalty_form() noexcept;
   // Learns from a confidently matched frame committed to `node`.
   void learn(int node, std::span<const std::uint8_t> samples) noexcept;
 
@@ -101,7 +103,7 @@ class AppearanceModel {
   int valid_count_ = 0;
   std::vector<std::uint64_t> cost_table_;
   std::vector<std::uint64_t> facing_table_;
-  // penalty()'s vector form (SSE2), over the samples padded to a multiple of 16: per class the
+  // penalty()'s vector forms (SSE2, NEON), over the samples padded to a multiple of 16: per class the
   // prepared cost of each covered sample (0 elsewhere); 0xff masks of the covered samples, of
   // those called hair and of those called skin.
   int padded_ = 0;
