@@ -30,6 +30,18 @@ std::vector<std::uint16_t> brute_force(const Image8& m, const Rect& b) {
 
 }  // namespace
 
+TEST(ChessboardDistance, VectorisedWhereItCanBe) {
+  // Otherwise the brute-force comparisons below test only the scalar transform (the NEON form
+  // runs under qemu-user in the aarch64 cross build's tests).
+#if defined(__SSE2__)
+  EXPECT_STREQ(chessboard_form(), "sse2");
+#elif defined(__aarch64__)
+  EXPECT_STREQ(chessboard_form(), "neon");
+#else
+  EXPECT_STREQ(chessboard_form(), "scalar");
+#endif
+}
+
 TEST(ChessboardDistance, SinglePixelRings) {
   Image8 m(7, 7, 1, 0);
   m.row(3)[3] = 255;

@@ -6,6 +6,8 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
 #endif
 
 namespace posegraph {
@@ -181,9 +183,100 @@ void chessboard_sse2(const Image8& mask, const Rect& box, std::uint16_t* d) {
   // every pixel is kFar16, which the contract spells 65535.
   if (d[0] >= kFar16) std::fill(d, d + static_cast<std::size_t>(w) * h, static_cast<std::uint16_t>(kFar));
 }
+#elif defined(__aarch64__)
+// The same scans as chessboard_sse2, eight pixels at a time with NEON. Unsigned 16-bit lanes
+// with saturating adds: "no silhouette in reach" is kFar itself (65535 + 1 stays 65535, as the
+// scalar transform caps it), so this is exact for any box and needs no final fill.
+inline uint16x8_t far8() { return vdupq_n_u16(kFar); }
+
+// min(left, mid, right) + 1 of row r at x..x+7, with kFar beyond the row's ends.
+inline uint16x8_t min3_plus1_8(const std::uint16_t* r, int x, int w) {
+  const uint16x8_t mid = vld1q_u16(r + x);
+  const uint16x8_t left = x > 0 ? vld1q_u16(r + x - 1) : vextq_u16(far8(), mid, 7);
+  const uint16x8_t right = x + 8 < w ? vld1q_u16(r + x + 1) : vextq_u16(mid, far8(), 1);
+  return vqaddq_u16(vminq_u16(vminq_u16(left, mid), right), vdupq_n_u16(1));
+}
+
+// The running minimum of v[x -/+ j] + j within the vector and from `carry` (the pixel just
+// before it in the scan's direction).
+template <bool kRightwards>
+inline uint16x8_t running_min(uint16x8_t v, int carry) {
+  const uint16x8_t f = far8();
+  if constexpr (kRightwards) {
+    v = vminq_u16(v, vqaddq_u16(vextq_u16(f, v, 7), vdupq_n_u16(1)));
+    v = vminq_u16(v, vqaddq_u16(vextq_u16(f, v, 6), vdupq_n_u16(2)));
+    v = vminq_u16(v, vqaddq_u16(vextq_u16(f, v, 4), vdupq_n_u16(4)));
+    static constexpr std::uint16_t steps[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    return vminq_u16(v, vqaddq_u16(vdupq_n_u16(static_cast<std::uint16_t>(carry)), vld1q_u16(steps)));
+  } else {
+    v = vminq_u16(v, vqaddq_u16(vextq_u16(v, f, 1), vdupq_n_u16(1)));
+    v = vminq_u16(v, vqaddq_u16(vextq_u16(v, f, 2), vdupq_n_u16(2)));
+    v = vminq_u16(v, vqaddq_u16(vextq_u16(v, f, 4), vdupq_n_u16(4)));
+    static constexpr std::uint16_t steps[8] = {8, 7, 6, 5, 4, 3, 2, 1};
+    return vminq_u16(v, vqaddq_u16(vdupq_n_u16(static_cast<std::uint16_t>(carry)), vld1q_u16(steps)));
+  }
+}
+
+// min(r[x - 1], r[x], r[x + 1]) + 1 for one pixel, kFar beyond the row's ends (may be kFar + 1).
+inline int min3_plus1(const std::uint16_t* r, int x, int w) {
+  return std::min(std::min(x > 0 ? static_cast<int>(r[x - 1]) : kFar, static_cast<int>(r[x])),
+                  x + 1 < w ? static_cast<int>(r[x + 1]) : kFar) + 1;
+}
+
+void chessboard_neon(const Image8& mask, const Rect& box, std::uint16_t* d) {
+  const int w = box.width, h = box.height, w8 = w & ~7;
+  // Forward: T = 0 on the silhouette, else min(up-left, up, up-right) + 1; then the scan.
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* m = mask.row(box.y + y) + box.x;
+    std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
+    const std::uint16_t* up = r - w;
+    int prev = kFar;
+    for (int x = 0; x < w8; x += 8) {
+      const uint16x8_t t = y > 0 ? min3_plus1_8(up, x, w) : far8();
+      // 0xffff where the mask is background (sign-extended 0xff).
+      const uint16x8_t bg = vreinterpretq_u16_s16(vmovl_s8(vreinterpret_s8_u8(vceqz_u8(vld1_u8(m + x)))));
+      const uint16x8_t v = running_min<true>(vandq_u16(t, bg), prev);
+      vst1q_u16(r + x, v);
+      prev = vgetq_lane_u16(v, 7);
+    }
+    for (int x = w8; x < w; ++x) {
+      const int t = y > 0 ? min3_plus1(up, x, w) : kFar;
+      prev = m[x] ? 0 : std::min(std::min(t, prev + 1), kFar);
+      r[x] = static_cast<std::uint16_t>(prev);
+    }
+  }
+  // Backward: min(self, min(down-left, down, down-right) + 1), then the scan from the right.
+  for (int y = h - 1; y >= 0; --y) {
+    std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
+    const std::uint16_t* dn = r + w;
+    const bool last = y + 1 == h;
+    int next = kFar;
+    for (int x = w - 1; x >= w8; --x) {
+      const int t = last ? r[x] : std::min(static_cast<int>(r[x]), min3_plus1(dn, x, w));
+      next = std::min(t, next + 1);
+      r[x] = static_cast<std::uint16_t>(next);
+    }
+    for (int x = w8 - 8; x >= 0; x -= 8) {
+      const uint16x8_t cur = vld1q_u16(r + x);
+      const uint16x8_t v = running_min<false>(last ? cur : vminq_u16(cur, min3_plus1_8(dn, x, w)), next);
+      vst1q_u16(r + x, v);
+      next = vgetq_lane_u16(v, 0);
+    }
+  }
+}
 #endif
 
 }  // namespace
+
+const char* chessboard_form() noexcept {
+#if defined(__SSE2__)
+  return "sse2";
+#elif defined(__aarch64__)
+  return "neon";
+#else
+  return "scalar";
+#endif
+}
 
 void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uint16_t> out) {
   if (!box_inside(mask, box)) return;
@@ -192,6 +285,8 @@ void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uin
 #if defined(__SSE2__)
   // Distances stay below max(w, h), far below the vector path's kFar16.
   if (w < 0x7000 && h < 0x7000) return chessboard_sse2(mask, box, out.data());
+#elif defined(__aarch64__)
+  return chessboard_neon(mask, box, out.data());
 #endif
   chessboard_scalar(mask, box, out.data());
 }

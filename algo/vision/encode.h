@@ -52,6 +52,9 @@ class SilhouetteEncoder {
 // outside the box are ignored). out has box.width*box.height entries, row-major; silhouette
 // pixels get 0. Exposed for tests; encode() uses it.
 void chessboard_distance(const Image8& mask, const Rect& box, std::span<std::uint16_t> out);
+// Which form chessboard_distance() takes in this build: "sse2" (x86 with SSE2, boxes below
+// 28,672 pixels a side), "neon" (aarch64) or "scalar".
+const char* chessboard_form() noexcept;
 
 // The source index nearest canonical index i when `box_len` source pixels map onto `canon_len`
 // canonical ones, pixel centres aligned as resize_bilinear aligns them. Used to sample part
