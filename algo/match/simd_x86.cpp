@@ -90,8 +90,10 @@ std::uint64_t dot_u16_sse2(const std::uint16_t* a, const std::uint16_t* b, int n
 }
 
 // Coarse sums at most kCoarseMax (4080 < 2^15): pmaddwd's signed products are the unsigned ones
-// and each 32-bit lane gains at most 2 x 4080^2 a step, so 64 steps stay below 2^31; the lanes
-// are then widened into 64-bit sums (dot_kernels.h).
+// and each 32-bit lane gains at most 2 x 4080^2 a step, so a block of 64 steps stays below 2^31
+// (two such lanes added still fit 32 unsigned bits); after each block the lanes are widened into
+// 64-bit sums (dot_kernels.h). The inner loop has one bound, so it compiles to a load, a
+// multiply-add, an add and the loop step.
 namespace {
 constexpr int kCoarseSteps = 64;
 
@@ -103,27 +105,29 @@ inline __m128i widen_add_epi32(__m128i acc64, __m128i v) {
 
 std::uint64_t dot_coarse_sse2(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept {
   __m128i acc64 = _mm_setzero_si128();
-  int i = 0;
-  while (i + 8 <= n) {
+  const int n8 = n & ~7;
+  for (int i = 0; i < n8;) {
+    const int end = n8 - i > 8 * kCoarseSteps ? i + 8 * kCoarseSteps : n8;
     __m128i acc = _mm_setzero_si128();
-    for (int k = 0; k < kCoarseSteps && i + 8 <= n; ++k, i += 8) acc = _mm_add_epi32(acc, _mm_madd_epi16(load128(a + i), load128(b + i)));
+    for (; i < end; i += 8) acc = _mm_add_epi32(acc, _mm_madd_epi16(load128(a + i), load128(b + i)));
     acc64 = widen_add_epi32(acc64, acc);
   }
   std::uint64_t s = hsum_epi64_sse2(acc64);
-  for (; i < n; ++i) s += static_cast<std::uint32_t>(a[i]) * b[i];
+  for (int i = n8; i < n; ++i) s += static_cast<std::uint32_t>(a[i]) * b[i];
   return s;
 }
 
 __attribute__((target("avx2"))) std::uint64_t dot_coarse_avx2(const std::uint16_t* a, const std::uint16_t* b,
                                                               int n) noexcept {
   __m128i acc64 = _mm_setzero_si128();
-  int i = 0;
-  while (i + 16 <= n) {
+  const int n16 = n & ~15;
+  for (int i = 0; i < n16;) {
+    const int end = n16 - i > 16 * kCoarseSteps ? i + 16 * kCoarseSteps : n16;
     __m256i acc = _mm256_setzero_si256();
-    for (int k = 0; k < kCoarseSteps && i + 16 <= n; ++k, i += 16)
-      acc = _mm256_add_epi32(acc, _mm256_madd_epi16(load256(a + i), load256(b + i)));
-    acc64 = widen_add_epi32(widen_add_epi32(acc64, _mm256_castsi256_si128(acc)), _mm256_extracti128_si256(acc, 1));
+    for (; i < end; i += 16) acc = _mm256_add_epi32(acc, _mm256_madd_epi16(load256(a + i), load256(b + i)));
+    acc64 = widen_add_epi32(acc64, _mm_add_epi32(_mm256_castsi256_si128(acc), _mm256_extracti128_si256(acc, 1)));
   }
+  int i = n16;
   if (i + 8 <= n) {
     acc64 = widen_add_epi32(acc64, _mm_madd_epi16(load128(a + i), load128(b + i)));
     i += 8;
