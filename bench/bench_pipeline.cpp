@@ -164,10 +164,29 @@ void dot_u8_in_cache(benchmark::State& st, const MatcherKernel& k) {
   st.SetLabel(k.name);
 }
 
-// The same once per kernel this binary and CPU have (BM_MatchFixedAllNodes/kernel:NAME, and the
-// dot product alone as BM_MatchDotU8InCache/kernel:NAME), so the scalar reference and the vector
-// paths compare in one run. Registered during static
-// initialisation, right after the one above.
+// The coarse bound's dot product (a frame's block sums with every node's) over all nodes, with
+// the kernel's general dot_u16 or with dot_coarse (block sums at most kCoarseMax), the form
+// Matcher::upper_bound uses on a graph whose sums are in range.
+void coarse_all_nodes(benchmark::State& st, const MatcherKernel& k, bool narrow) {
+  Fixture& f = fixture();
+  const int nc = f.graph.coarse_count();
+  std::vector<std::uint16_t> in(static_cast<std::size_t>(nc));
+  image_stats(f.qs[0].data(), f.graph.canonical(), in.data());
+  const auto dot = narrow ? k.dot_coarse : k.dot_u16;
+  std::uint64_t s = 0;
+  for (auto _ : st) {
+    for (int v = 0; v < f.graph.node_count(); ++v) s += dot(in.data(), f.graph.coarse(v), nc);
+    benchmark::DoNotOptimize(s);
+  }
+  st.counters["nodes"] = f.graph.node_count();
+  st.SetLabel(k.name);
+}
+
+// The same once per kernel this binary and CPU have (BM_MatchFixedAllNodes/kernel:NAME, the
+// dot product alone as BM_MatchDotU8InCache/kernel:NAME, the coarse dot products as
+// BM_CoarseAllNodes/kernel:NAME/dot_u16 and /dot_coarse), so the scalar reference and the
+// vector paths compare in one run. Registered during static initialisation, right after the
+// one above.
 const int kPerKernelMatchBenchmarks = [] {
   for (std::string_view name : available_matcher_kernels()) {
     const MatcherKernel* k = find_matcher_kernel(name);
@@ -177,6 +196,11 @@ const int kPerKernelMatchBenchmarks = [] {
     })->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark(("BM_MatchDotU8InCache/kernel:" + std::string(name)).c_str(),
                                  [k](benchmark::State& st) { dot_u8_in_cache(st, *k); });
+    for (bool narrow : {false, true})
+      benchmark::RegisterBenchmark(
+          ("BM_CoarseAllNodes/kernel:" + std::string(name) + (narrow ? "/dot_coarse" : "/dot_u16")).c_str(),
+          [k, narrow](benchmark::State& st) { coarse_all_nodes(st, *k, narrow); })
+          ->Unit(benchmark::kMicrosecond);
   }
   return 0;
 }();
