@@ -226,8 +226,8 @@ Score AppearanceModel::penalty(int node) const noexcept {
   return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
 }
 #elif defined(__aarch64__)
-// NEON, 16 samples at a time: one table look-up gives each label's class, each class's compare
-// selects its cost (bit select), the head and body costs are added pairwise into 16-bit lanes,
+// NEON, 16 samples at a time: one table look-up gives each label's class, two more (over the
+// block's costs by class) each sample's cost, the head and body costs are added pairwise into 16-bit lanes,
 // and byte counters count the covered, head, called-head and wrongly called samples (both
 // folded every 128 blocks: 128 x 2 x 255 and 128 fit). The same integers as penalty_scalar():
 // the same sums, then finish().
@@ -238,7 +238,10 @@ Score AppearanceModel::penalty(int node) const noexcept {
   if (!parts) return 0;
   const std::size_t pad = static_cast<std::size_t>(padded_);
   const int blocks = padded_ / 16, bytes = g_.parts_stride();
+  static_assert(kAppearanceClassCount == 8, "penalty() looks the costs up in two tables of four classes");
   const uint8x16_t lut = vld1q_u8(class_lut_.data()), zero = vdupq_n_u8(0);
+  static constexpr std::uint8_t kLanes[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+  const uint8x16_t lane = vld1q_u8(kLanes);
   const uint8x16_t face_c = vdupq_n_u8(static_cast<std::uint8_t>(AppearanceClass::Face));
   const uint8x16_t hair_c = vdupq_n_u8(static_cast<std::uint8_t>(AppearanceClass::Hair));
   uint16x8_t body16 = vdupq_n_u16(0), head16 = vdupq_n_u16(0);  // pairwise sums of the costs
@@ -257,10 +260,13 @@ Score AppearanceModel::penalty(int node) const noexcept {
     const uint8x8_t lo = vand_u8(p, vdup_n_u8(0x0f)), hi = vshr_n_u8(p, 4);
     const uint8x16_t cls = vqtbl1q_u8(lut, vcombine_u8(vzip1_u8(lo, hi), vzip2_u8(lo, hi)));
     const std::size_t at = static_cast<std::size_t>(16 * blk);
-    uint8x16_t cost = zero;
-    for (int c = 1; c < kAppearanceClassCount; ++c)
-      cost = vbslq_u8(vceqq_u8(cls, vdupq_n_u8(static_cast<std::uint8_t>(c))),
-                      vld1q_u8(block_cost_.data() + static_cast<std::size_t>(c) * pad + at), cost);
+    // Each sample's cost under its class: the block's eight class rows are two 64-byte tables,
+    // looked up at class x 16 + lane (an index past a table gives 0; class 0 costs nothing).
+    const std::uint8_t* bc = block_cost_.data() + at;
+    const uint8x16x4_t rows0 = {{zero, vld1q_u8(bc + pad), vld1q_u8(bc + 2 * pad), vld1q_u8(bc + 3 * pad)}};
+    const uint8x16x4_t rows4 = {{vld1q_u8(bc + 4 * pad), vld1q_u8(bc + 5 * pad), vld1q_u8(bc + 6 * pad), vld1q_u8(bc + 7 * pad)}};
+    const uint8x16_t idx = vorrq_u8(vshlq_n_u8(cls, 4), lane);
+    const uint8x16_t cost = vorrq_u8(vqtbl4q_u8(rows0, idx), vqtbl4q_u8(rows4, vsubq_u8(idx, vdupq_n_u8(64))));
     const uint8x16_t face = vceqq_u8(cls, face_c), hair = vceqq_u8(cls, hair_c), head = vorrq_u8(face, hair);
     head16 = vpadalq_u8(head16, vandq_u8(cost, head));
     body16 = vpadalq_u8(body16, vbicq_u8(cost, head));
