@@ -11,7 +11,9 @@
 #
 # --tuning: the tuning split instead (06_01, 06_10, 06_14 rendered as a third person,
 # --girth 0.9 --limbs 1.05 --colours 3). Choose weights and thresholds there, never on the
-# held-out rows. Extra options after `--` go to every eval run (e.g. `-- --no-heading-retest`).
+# held-out rows. Extra options after `--` go to every eval run (e.g. `-- --heading-retest`).
+# --trace: also write each run's per-frame CSV (eval --trace) to DIR; --table-only: print the
+# table from DIR's last run without running eval again.
 # Data: $POSEGRAPH_MOCAP_DIR, else ../shared/mocap/train beside the checkout. Per-run outputs
 # (eval tables, traces with --trace) are kept in DIR (default build/heldout/run).
 set -euo pipefail
@@ -30,7 +32,7 @@ while (($#)); do
     --trace) trace=1 ;;
     --table-only) run=0 ;;
     --) shift; extra=("$@"); break ;;
-    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "heldout-eval.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -41,7 +43,7 @@ mocap="${POSEGRAPH_MOCAP_DIR:-$root/../shared/mocap/train}"
 out="${out:-$root/build/heldout/run}"
 mkdir -p "$root/build/heldout" "$out"
 
-# The graph: rebuilt when missing (keyed by the data folder's listing and the binary's build options).
+# The graph: built when missing (delete it after changing the data or the graph format).
 graph="$root/build/heldout/heldout-0.25-k16.pgraph"
 excl=(--exclude '02_*' --exclude '07_*' --exclude '08_*' --exclude '09_*'
       --exclude '06_01*' --exclude '06_10*' --exclude '06_14*')
