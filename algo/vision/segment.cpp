@@ -1177,27 +1177,35 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
   nb.bi = plane_index(bx, by);
   nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
   const std::uint64_t stamp = static_cast<std::uint64_t>(stamp_) << 32;
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) {
-      const int nx = bx + dx, ny = by + dy;
-      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
-      const std::size_t j = plane_index(nx, ny);
-      nb.j[nb.n] = j, nb.y[nb.n] = by_[j], nb.x2[nb.n] = 2 * nx, nb.y2[nb.n] = 2 * ny;
-      std::uint64_t t = terms_[j];
-      if ((t & ~std::uint64_t{0xffffffff}) != stamp) {
-        const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
-        const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
-        const std::int32_t hue = (perp * 256 > tan2_ * along + (6 << 16)) |
-                                 (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
-                                 (perp * 256 <= tan2_ * along) << 2;
-        t = stamp | static_cast<std::uint32_t>(along * 8 + hue);
-        terms_[j] = t;
-      }
-      const std::int32_t packed = static_cast<std::int32_t>(static_cast<std::uint32_t>(t));
-      nb.along[nb.n] = packed >> 3;  // |along| < 2^16
-      nb.hue[nb.n] = static_cast<std::uint8_t>(packed & 7);
-      ++nb.n;
+  auto put = [&](int i, int nx, int ny) {
+    const std::size_t j = plane_index(nx, ny);
+    nb.j[i] = j, nb.y[i] = by_[j], nb.x2[i] = 2 * nx, nb.y2[i] = 2 * ny;
+    std::uint64_t t = terms_[j];
+    if ((t & ~std::uint64_t{0xffffffff}) != stamp) {
+      const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
+      const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
+      const std::int32_t hue = (perp * 256 > tan2_ * along + (6 << 16)) |
+                               (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
+                               (perp * 256 <= tan2_ * along) << 2;
+      t = stamp | static_cast<std::uint32_t>(along * 8 + hue);
+      terms_[j] = t;
     }
+    const std::int32_t packed = static_cast<std::int32_t>(static_cast<std::uint32_t>(t));
+    nb.along[i] = packed >> 3;  // |along| < 2^16
+    nb.hue[i] = static_cast<std::uint8_t>(packed & 7);
+  };
+  if (bx > 0 && by > 0 && bx < cw_ - 1 && by < ch_ - 1) {  // all nine: no bounds tests, the same order
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) put(3 * dy + dx + 4, bx + dx, by + dy);
+    nb.n = 9;
+  } else {
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = bx + dx, ny = by + dy;
+        if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
+        put(nb.n++, nx, ny);
+      }
+  }
   nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
 }
 
