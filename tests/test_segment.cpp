@@ -472,3 +472,31 @@ TEST_F(SegmentTest, RegionAtTheFrameBorderAndOddSizes) {
       }
     }
 }
+
+TEST_F(SegmentTest, ReusedSilhouetteEqualsAFreshOne) {
+  // segment() clears only the previous box of a reused Silhouette (its mask is zero outside it):
+  // through moves, a jump, a frame without anybody and a failing frame the reused mask must
+  // equal a fresh one; a caller that writes into the mask and widens the box to cover it too.
+  const std::vector<std::vector<Placed>> seq = {{{0, 0}}, {{16, 4}}, {{-200, 0}}, {}, {{150, -10}}, {{150, -10}}};
+  for (bool nv12 : {false, true}) {
+    Segmenter a(640, 480), b(640, 480);
+    Silhouette reused;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const Image8 frame_i = scene_with(truth, parts, seq[i], static_cast<unsigned>(i + 1), false);
+      const Yuv yuv = nv12 ? to_yuv(frame_i) : Yuv{};
+      const FrameView v = nv12 ? yuv.nv12() : frame_i.view_bgr();
+      if (i == 4) {  // the caller marks pixels of its own and widens the box over them
+        for (int x = 0; x < 640; ++x) reused.mask.row(7)[x] = 255;
+        reused.box = Rect{0, 0, 640, 480};
+      }
+      Silhouette fresh;
+      EXPECT_EQ(a.segment(v, reused), b.segment(v, fresh)) << i;
+      EXPECT_EQ(reused.box, fresh.box) << i;
+      EXPECT_TRUE(reused.mask.data == fresh.mask.data) << "frame " << i << " nv12 " << nv12;
+    }
+    // A frame of the wrong size: nothing found, the mask all zero.
+    const Image8 small(320, 240, 3, 0);
+    EXPECT_FALSE(a.segment(small.view_bgr(), reused));
+    EXPECT_EQ(count(reused.mask), 0);
+  }
+}

@@ -93,6 +93,17 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
 
 constexpr int kHistBins = 32;
 
+// Zeroes mask m inside box b (all of it when b is not inside m; nothing when b is empty): what a
+// Silhouette's mask holds outside its box is zero already.
+void clear_box(Image8& m, const Rect& b) noexcept {
+  if (b.empty()) return;
+  if (b.x < 0 || b.y < 0 || b.x + b.width > m.width || b.y + b.height > m.height) {
+    std::memset(m.data.data(), 0, m.data.size());
+    return;
+  }
+  for (int y = b.y; y < b.y + b.height; ++y) std::memset(m.row(y) + b.x, 0, static_cast<std::size_t>(b.width));
+}
+
 // Mean luma and chroma (BT.601 limited range) of n BGR (IB = 0) or RGB (IB = 2) 2x2 blocks
 // whose left pixels are K blocks apart in rows p0 and p1: the four pixels added (4x the mean;
 // the coefficients absorb it). Plain loops over contiguous output: they vectorise.
@@ -1438,12 +1449,12 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
 }
 
 bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
+  const bool mask_ok = out.mask.width == w_ && out.mask.height == h_ && out.mask.channels == 1 &&
+                       out.mask.data.size() == static_cast<std::size_t>(w_) * h_;
+  if (mask_ok && w_ > 0) clear_box(out.mask, out.box);  // zero outside out.box (Silhouette's contract)
   out.box = {};
   out.area = 0;
   out.status = SegmentStatus::WrongFrame;
-  const bool mask_ok = out.mask.width == w_ && out.mask.height == h_ && out.mask.channels == 1 &&
-                       out.mask.data.size() == static_cast<std::size_t>(w_) * h_;
-  if (mask_ok && w_ > 0) std::memset(out.mask.data.data(), 0, out.mask.data.size());
 
   // Frame checks.
   if (w_ == 0 || f.width != w_ || f.height != h_ || !f.planes[0]) return false;
@@ -1569,7 +1580,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
   const std::int32_t ng = holes(nk, b, max_hole);
   refine(f, nk, ng, max_hole, out);
   if (out.area < opt_.min_person_pixels || out.area <= 0) {
-    std::memset(out.mask.data.data(), 0, out.mask.data.size());
+    clear_box(out.mask, out.box);
     out.area = 0, out.box = {};
     last_box_ = {};
     return false;
@@ -1578,7 +1589,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
   const Rect& r = out.box;
   const bool all_borders = r.x == 0 && r.y == 0 && r.x + r.width == w_ && r.y + r.height == h_;
   if (all_borders || out.area * 10 > 6 * w_ * h_) {
-    std::memset(out.mask.data.data(), 0, out.mask.data.size());
+    clear_box(out.mask, out.box);
     out.area = 0, out.box = {};
     out.status = SegmentStatus::BadFrame;
     last_box_ = {};

@@ -78,9 +78,13 @@ struct ScreenModel {
   double noise = 0;         // robust spread of its chroma along the screen direction (code values)
 };
 
+// Caller-owned and reused from frame to frame. Contract: the mask is zero outside box (as
+// segment() leaves it). segment() clears only the previous box's pixels, so a caller that
+// writes into the mask, or gives it a mask of its own, must zero it or widen box to cover
+// what it wrote (a fresh Silhouette, or a mask made as Image8(w, h, 1), is zero).
 struct Silhouette {
   Image8 mask;   // frame-sized, 255 = person, 0 = background (only the kept component)
-  Rect box;      // bounding box of the mask; empty when no person was found
+  Rect box;      // bounding box of the mask; empty when no person was found (then all zero)
   int area = 0;  // person pixels
   SegmentStatus status = SegmentStatus::NoPerson;
 };
