@@ -176,6 +176,18 @@ const char* plate_state_name(PlateState s) {
   return "?";
 }
 
+template <class Fn>
+inline void Segmenter::for_each_screen_sample(Fn&& fn) const noexcept {
+  for (int by = 0; by < ch_; by += 2) {
+    const bool edge_row = by < 4 || by >= ch_ - 4;
+    for (int bx = 0; bx < cw_;) {
+      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
+      if (edge || by % 8 == 0) fn(bx, by, edge);
+      bx += edge ? 2 : 8;
+    }
+  }
+}
+
 Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
     : w_(std::max(width, 0)), h_(std::max(height, 0)), opt_(opt) {
   if (w_ == 0 || h_ == 0) w_ = h_ = 0;
@@ -205,23 +217,16 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   sy_.resize(ncx * ncy + 1), su_.resize(ncx * ncy + 1), sv_.resize(ncx * ncy + 1), sc_.resize(ncx * ncy + 1);
   for (int py = 0; py < 256; ++py) recip_[py] = (std::uint64_t{1} << 32) / static_cast<std::uint64_t>(std::max(py - 16, 4)) + 1;
   // The watch: the cells estimate_screen() samples (the same loop), as runs per cell row.
-  for (int by = 0; by < ch_; by += 2) {
-    const bool edge_row = by < 4 || by >= ch_ - 4;
-    for (int bx = 0; bx < cw_;) {
-      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
-      if (edge || by % 8 == 0) {
-        const std::int32_t cx = bx / 2, cy = by / 2;
-        WatchRun* last = watch_.empty() || watch_.back().y != cy ? nullptr : &watch_.back();
-        if (last && last->x1 == last->x0 && cx - last->x1 <= 4)  // a second cell sets the step
-          last->step = cx - last->x1;
-        if (last && cx - last->x1 == last->step)
-          last->x1 = cx;
-        else
-          watch_.push_back(WatchRun{cy, cx, cx, 1});
-      }
-      bx += edge ? 2 : 8;
-    }
-  }
+  for_each_screen_sample([&](int bx, int by, bool) {
+    const std::int32_t cx = bx / 2, cy = by / 2;
+    WatchRun* last = watch_.empty() || watch_.back().y != cy ? nullptr : &watch_.back();
+    if (last && last->x1 == last->x0 && cx - last->x1 <= 4)  // a second cell sets the step
+      last->step = cx - last->x1;
+    if (last && cx - last->x1 == last->step)
+      last->x1 = cx;
+    else
+      watch_.push_back(WatchRun{cy, cx, cx, 1});
+  });
   hist_.resize(kHistBins * kHistBins);
   samples_.resize(3 * blocks);
   y_max_.resize(blocks);
@@ -525,39 +530,30 @@ void Segmenter::coarse_samples(const FrameView& f, const CellRect& r, bool watch
 // ignoring near-grey, black and saturated samples (no usable keying screen looks like that).
 void Segmenter::estimate_screen() noexcept {
   screen_ = {};
-  const int cw = cw_, ch = ch_;
+  const int cw = cw_;
   std::int16_t* s = samples_.data();
   int ns = 0;
   std::fill(hist_.begin(), hist_.end(), 0);
   long ysum = 0;
   int dark = 0, bright = 0, total = 0;
-  for (int by = 0; by < ch; by += 2) {
-    const bool edge_row = by < 4 || by >= ch - 4;
-    const std::uint8_t* ry = by_.data() + static_cast<std::size_t>(by) * cw;
-    const std::uint8_t* ru = bu_.data() + static_cast<std::size_t>(by) * cw;
-    const std::uint8_t* rv = bv_.data() + static_cast<std::size_t>(by) * cw;
-    for (int bx = 0; bx < cw;) {
-      const bool edge = edge_row || bx < 4 || bx >= cw - 4;
-      if (edge || (by % 8 == 0)) {
-        const int y = ry[bx], u = ru[bx], v = rv[bx];
-        ++total;
-        ysum += y;
-        dark += y < 28;
-        bright += y > 240;
-        const int chroma = std::abs(u - 128) + std::abs(v - 128);
-        // Keying screens are green or blue: Cr below neutral. Skin, red, orange, magenta and
-        // grey never are, however much of the frame they fill.
-        if (y >= 24 && y <= 240 && chroma >= 8 && v <= 124) {
-          const int weight = edge ? 3 : 1;
-          hist_[(u >> 3) * kHistBins + (v >> 3)] = static_cast<std::uint16_t>(hist_[(u >> 3) * kHistBins + (v >> 3)] + weight);
-          s[3 * ns] = static_cast<std::int16_t>(u), s[3 * ns + 1] = static_cast<std::int16_t>(v),
-          s[3 * ns + 2] = static_cast<std::int16_t>(y);
-          ++ns;
-        }
-      }
-      bx += edge ? 2 : 8;
+  for_each_screen_sample([&](int bx, int by, bool edge) {
+    const std::size_t j = static_cast<std::size_t>(by) * cw + bx;
+    const int y = by_[j], u = bu_[j], v = bv_[j];
+    ++total;
+    ysum += y;
+    dark += y < 28;
+    bright += y > 240;
+    const int chroma = std::abs(u - 128) + std::abs(v - 128);
+    // Keying screens are green or blue: Cr below neutral. Skin, red, orange, magenta and
+    // grey never are, however much of the frame they fill.
+    if (y >= 24 && y <= 240 && chroma >= 8 && v <= 124) {
+      const int weight = edge ? 3 : 1;
+      hist_[(u >> 3) * kHistBins + (v >> 3)] = static_cast<std::uint16_t>(hist_[(u >> 3) * kHistBins + (v >> 3)] + weight);
+      s[3 * ns] = static_cast<std::int16_t>(u), s[3 * ns + 1] = static_cast<std::int16_t>(v),
+      s[3 * ns + 2] = static_cast<std::int16_t>(y);
+      ++ns;
     }
-  }
+  });
   frame_y_ = total ? static_cast<int>(ysum / total) : 0;
   dark_share_ = total ? static_cast<double>(dark) / total : 1.0;
   bright_share_ = total ? static_cast<double>(bright) / total : 0.0;
@@ -676,22 +672,15 @@ bool Segmenter::match_plate() noexcept {
   const std::uint8_t* pu = plate_->u_mean();
   const std::uint8_t* pv = plate_->v_mean();
   int n = 0;
-  for (int by = 0; by < ch_; by += 2) {  // estimate_screen()'s samples
-    const bool edge_row = by < 4 || by >= ch_ - 4;
-    for (int bx = 0; bx < cw_;) {
-      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
-      if (edge || by % 8 == 0) {
-        const std::size_t j = static_cast<std::size_t>(by) * cw_ + bx;
-        const int y = by_[j], u = bu_[j], v = bv_[j];
-        if (key_class(y, u, v) == 0 && py[j] > 20 && y > 20) {
-          ++hu[std::clamp(u - pu[j] + 128, 0, 255)], ++hv[std::clamp(v - pv[j] + 128, 0, 255)];
-          ++hg[std::clamp(((py[j] - 16) * 64 + (y - 16) / 2) / (y - 16), 0, 255)];
-          ++n;
-        }
-      }
-      bx += edge ? 2 : 8;
+  for_each_screen_sample([&](int bx, int by, bool) {  // estimate_screen()'s samples
+    const std::size_t j = static_cast<std::size_t>(by) * cw_ + bx;
+    const int y = by_[j], u = bu_[j], v = bv_[j];
+    if (key_class(y, u, v) == 0 && py[j] > 20 && y > 20) {
+      ++hu[std::clamp(u - pu[j] + 128, 0, 255)], ++hv[std::clamp(v - pv[j] + 128, 0, 255)];
+      ++hg[std::clamp(((py[j] - 16) * 64 + (y - 16) / 2) / (y - 16), 0, 255)];
+      ++n;
     }
-  }
+  });
   if (n < 16) return false;
   auto median = [n](const std::uint16_t* h) {
     int acc = 0, i = 0;

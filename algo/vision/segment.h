@@ -139,6 +139,10 @@ class Segmenter {
   void classify_coarse(bool plate, long& key_bg, long& disagree, const CellRect& r, bool watch) noexcept;
   void plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row, int bx0,
                   int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept;
+  // The screen model's sample blocks, row by row: every 2nd block of the four block rows and
+  // columns along the frame's border (fn(bx, by, true)), every 8th of every 8th block row elsewhere.
+  template <class Fn>
+  void for_each_screen_sample(Fn&& fn) const noexcept;
   void estimate_screen() noexcept;
   bool match_plate() noexcept;
   void classify_span(int by, int bx0, int bx1, bool plate) noexcept;
