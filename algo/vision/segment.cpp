@@ -93,6 +93,17 @@ inline void unite(std::int32_t* parent, std::int32_t a, std::int32_t b) {
 
 constexpr int kHistBins = 32;
 
+// Zeroes mask m inside box b (all of it when b is not inside m; nothing when b is empty): what a
+// Silhouette's mask holds outside its box is zero already.
+void clear_box(Image8& m, const Rect& b) noexcept {
+  if (b.empty()) return;
+  if (b.x < 0 || b.y < 0 || b.x + b.width > m.width || b.y + b.height > m.height) {
+    std::memset(m.data.data(), 0, m.data.size());
+    return;
+  }
+  for (int y = b.y; y < b.y + b.height; ++y) std::memset(m.row(y) + b.x, 0, static_cast<std::size_t>(b.width));
+}
+
 // Mean luma and chroma (BT.601 limited range) of n BGR (IB = 0) or RGB (IB = 2) 2x2 blocks
 // whose left pixels are K blocks apart in rows p0 and p1: the four pixels added (4x the mean;
 // the coefficients absorb it). Plain loops over contiguous output: they vectorise.
@@ -165,6 +176,18 @@ const char* plate_state_name(PlateState s) {
   return "?";
 }
 
+template <class Fn>
+inline void Segmenter::for_each_screen_sample(Fn&& fn) const noexcept {
+  for (int by = 0; by < ch_; by += 2) {
+    const bool edge_row = by < 4 || by >= ch_ - 4;
+    for (int bx = 0; bx < cw_;) {
+      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
+      if (edge || by % 8 == 0) fn(bx, by, edge);
+      bx += edge ? 2 : 8;
+    }
+  }
+}
+
 Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
     : w_(std::max(width, 0)), h_(std::max(height, 0)), opt_(opt) {
   if (w_ == 0 || h_ == 0) w_ = h_ = 0;
@@ -194,23 +217,16 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   sy_.resize(ncx * ncy + 1), su_.resize(ncx * ncy + 1), sv_.resize(ncx * ncy + 1), sc_.resize(ncx * ncy + 1);
   for (int py = 0; py < 256; ++py) recip_[py] = (std::uint64_t{1} << 32) / static_cast<std::uint64_t>(std::max(py - 16, 4)) + 1;
   // The watch: the cells estimate_screen() samples (the same loop), as runs per cell row.
-  for (int by = 0; by < ch_; by += 2) {
-    const bool edge_row = by < 4 || by >= ch_ - 4;
-    for (int bx = 0; bx < cw_;) {
-      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
-      if (edge || by % 8 == 0) {
-        const std::int32_t cx = bx / 2, cy = by / 2;
-        WatchRun* last = watch_.empty() || watch_.back().y != cy ? nullptr : &watch_.back();
-        if (last && last->x1 == last->x0 && cx - last->x1 <= 4)  // a second cell sets the step
-          last->step = cx - last->x1;
-        if (last && cx - last->x1 == last->step)
-          last->x1 = cx;
-        else
-          watch_.push_back(WatchRun{cy, cx, cx, 1});
-      }
-      bx += edge ? 2 : 8;
-    }
-  }
+  for_each_screen_sample([&](int bx, int by, bool) {
+    const std::int32_t cx = bx / 2, cy = by / 2;
+    WatchRun* last = watch_.empty() || watch_.back().y != cy ? nullptr : &watch_.back();
+    if (last && last->x1 == last->x0 && cx - last->x1 <= 4)  // a second cell sets the step
+      last->step = cx - last->x1;
+    if (last && cx - last->x1 == last->step)
+      last->x1 = cx;
+    else
+      watch_.push_back(WatchRun{cy, cx, cx, 1});
+  });
   hist_.resize(kHistBins * kHistBins);
   samples_.resize(3 * blocks);
   y_max_.resize(blocks);
@@ -514,39 +530,30 @@ void Segmenter::coarse_samples(const FrameView& f, const CellRect& r, bool watch
 // ignoring near-grey, black and saturated samples (no usable keying screen looks like that).
 void Segmenter::estimate_screen() noexcept {
   screen_ = {};
-  const int cw = cw_, ch = ch_;
+  const int cw = cw_;
   std::int16_t* s = samples_.data();
   int ns = 0;
   std::fill(hist_.begin(), hist_.end(), 0);
   long ysum = 0;
   int dark = 0, bright = 0, total = 0;
-  for (int by = 0; by < ch; by += 2) {
-    const bool edge_row = by < 4 || by >= ch - 4;
-    const std::uint8_t* ry = by_.data() + static_cast<std::size_t>(by) * cw;
-    const std::uint8_t* ru = bu_.data() + static_cast<std::size_t>(by) * cw;
-    const std::uint8_t* rv = bv_.data() + static_cast<std::size_t>(by) * cw;
-    for (int bx = 0; bx < cw;) {
-      const bool edge = edge_row || bx < 4 || bx >= cw - 4;
-      if (edge || (by % 8 == 0)) {
-        const int y = ry[bx], u = ru[bx], v = rv[bx];
-        ++total;
-        ysum += y;
-        dark += y < 28;
-        bright += y > 240;
-        const int chroma = std::abs(u - 128) + std::abs(v - 128);
-        // Keying screens are green or blue: Cr below neutral. Skin, red, orange, magenta and
-        // grey never are, however much of the frame they fill.
-        if (y >= 24 && y <= 240 && chroma >= 8 && v <= 124) {
-          const int weight = edge ? 3 : 1;
-          hist_[(u >> 3) * kHistBins + (v >> 3)] = static_cast<std::uint16_t>(hist_[(u >> 3) * kHistBins + (v >> 3)] + weight);
-          s[3 * ns] = static_cast<std::int16_t>(u), s[3 * ns + 1] = static_cast<std::int16_t>(v),
-          s[3 * ns + 2] = static_cast<std::int16_t>(y);
-          ++ns;
-        }
-      }
-      bx += edge ? 2 : 8;
+  for_each_screen_sample([&](int bx, int by, bool edge) {
+    const std::size_t j = static_cast<std::size_t>(by) * cw + bx;
+    const int y = by_[j], u = bu_[j], v = bv_[j];
+    ++total;
+    ysum += y;
+    dark += y < 28;
+    bright += y > 240;
+    const int chroma = std::abs(u - 128) + std::abs(v - 128);
+    // Keying screens are green or blue: Cr below neutral. Skin, red, orange, magenta and
+    // grey never are, however much of the frame they fill.
+    if (y >= 24 && y <= 240 && chroma >= 8 && v <= 124) {
+      const int weight = edge ? 3 : 1;
+      hist_[(u >> 3) * kHistBins + (v >> 3)] = static_cast<std::uint16_t>(hist_[(u >> 3) * kHistBins + (v >> 3)] + weight);
+      s[3 * ns] = static_cast<std::int16_t>(u), s[3 * ns + 1] = static_cast<std::int16_t>(v),
+      s[3 * ns + 2] = static_cast<std::int16_t>(y);
+      ++ns;
     }
-  }
+  });
   frame_y_ = total ? static_cast<int>(ysum / total) : 0;
   dark_share_ = total ? static_cast<double>(dark) / total : 1.0;
   bright_share_ = total ? static_cast<double>(bright) / total : 0.0;
@@ -665,22 +672,15 @@ bool Segmenter::match_plate() noexcept {
   const std::uint8_t* pu = plate_->u_mean();
   const std::uint8_t* pv = plate_->v_mean();
   int n = 0;
-  for (int by = 0; by < ch_; by += 2) {  // estimate_screen()'s samples
-    const bool edge_row = by < 4 || by >= ch_ - 4;
-    for (int bx = 0; bx < cw_;) {
-      const bool edge = edge_row || bx < 4 || bx >= cw_ - 4;
-      if (edge || by % 8 == 0) {
-        const std::size_t j = static_cast<std::size_t>(by) * cw_ + bx;
-        const int y = by_[j], u = bu_[j], v = bv_[j];
-        if (key_class(y, u, v) == 0 && py[j] > 20 && y > 20) {
-          ++hu[std::clamp(u - pu[j] + 128, 0, 255)], ++hv[std::clamp(v - pv[j] + 128, 0, 255)];
-          ++hg[std::clamp(((py[j] - 16) * 64 + (y - 16) / 2) / (y - 16), 0, 255)];
-          ++n;
-        }
-      }
-      bx += edge ? 2 : 8;
+  for_each_screen_sample([&](int bx, int by, bool) {  // estimate_screen()'s samples
+    const std::size_t j = static_cast<std::size_t>(by) * cw_ + bx;
+    const int y = by_[j], u = bu_[j], v = bv_[j];
+    if (key_class(y, u, v) == 0 && py[j] > 20 && y > 20) {
+      ++hu[std::clamp(u - pu[j] + 128, 0, 255)], ++hv[std::clamp(v - pv[j] + 128, 0, 255)];
+      ++hg[std::clamp(((py[j] - 16) * 64 + (y - 16) / 2) / (y - 16), 0, 255)];
+      ++n;
     }
-  }
+  });
   if (n < 16) return false;
   auto median = [n](const std::uint16_t* h) {
     int acc = 0, i = 0;
@@ -1177,27 +1177,35 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
   nb.bi = plane_index(bx, by);
   nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
   const std::uint64_t stamp = static_cast<std::uint64_t>(stamp_) << 32;
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) {
-      const int nx = bx + dx, ny = by + dy;
-      if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
-      const std::size_t j = plane_index(nx, ny);
-      nb.j[nb.n] = j, nb.y[nb.n] = by_[j], nb.x2[nb.n] = 2 * nx, nb.y2[nb.n] = 2 * ny;
-      std::uint64_t t = terms_[j];
-      if ((t & ~std::uint64_t{0xffffffff}) != stamp) {
-        const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
-        const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
-        const std::int32_t hue = (perp * 256 > tan2_ * along + (6 << 16)) |
-                                 (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
-                                 (perp * 256 <= tan2_ * along) << 2;
-        t = stamp | static_cast<std::uint32_t>(along * 8 + hue);
-        terms_[j] = t;
-      }
-      const std::int32_t packed = static_cast<std::int32_t>(static_cast<std::uint32_t>(t));
-      nb.along[nb.n] = packed >> 3;  // |along| < 2^16
-      nb.hue[nb.n] = static_cast<std::uint8_t>(packed & 7);
-      ++nb.n;
+  auto put = [&](int i, int nx, int ny) {
+    const std::size_t j = plane_index(nx, ny);
+    nb.j[i] = j, nb.y[i] = by_[j], nb.x2[i] = 2 * nx, nb.y2[i] = 2 * ny;
+    std::uint64_t t = terms_[j];
+    if ((t & ~std::uint64_t{0xffffffff}) != stamp) {
+      const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
+      const std::int32_t along = ku_ * cu + kv_ * cv, perp = std::abs(kv_ * cu - ku_ * cv);
+      const std::int32_t hue = (perp * 256 > tan2_ * along + (6 << 16)) |
+                               (along >= min_along_ && perp * 256 <= tan_ * along + (3 << 16)) << 1 |
+                               (perp * 256 <= tan2_ * along) << 2;
+      t = stamp | static_cast<std::uint32_t>(along * 8 + hue);
+      terms_[j] = t;
     }
+    const std::int32_t packed = static_cast<std::int32_t>(static_cast<std::uint32_t>(t));
+    nb.along[i] = packed >> 3;  // |along| < 2^16
+    nb.hue[i] = static_cast<std::uint8_t>(packed & 7);
+  };
+  if (bx > 0 && by > 0 && bx < cw_ - 1 && by < ch_ - 1) {  // all nine: no bounds tests, the same order
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) put(3 * dy + dx + 4, bx + dx, by + dy);
+    nb.n = 9;
+  } else {
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = bx + dx, ny = by + dy;
+        if (nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_) continue;
+        put(nb.n++, nx, ny);
+      }
+  }
   nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
 }
 
@@ -1430,12 +1438,12 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
 }
 
 bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
+  const bool mask_ok = out.mask.width == w_ && out.mask.height == h_ && out.mask.channels == 1 &&
+                       out.mask.data.size() == static_cast<std::size_t>(w_) * h_;
+  if (mask_ok && w_ > 0) clear_box(out.mask, out.box);  // zero outside out.box (Silhouette's contract)
   out.box = {};
   out.area = 0;
   out.status = SegmentStatus::WrongFrame;
-  const bool mask_ok = out.mask.width == w_ && out.mask.height == h_ && out.mask.channels == 1 &&
-                       out.mask.data.size() == static_cast<std::size_t>(w_) * h_;
-  if (mask_ok && w_ > 0) std::memset(out.mask.data.data(), 0, out.mask.data.size());
 
   // Frame checks.
   if (w_ == 0 || f.width != w_ || f.height != h_ || !f.planes[0]) return false;
@@ -1561,7 +1569,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
   const std::int32_t ng = holes(nk, b, max_hole);
   refine(f, nk, ng, max_hole, out);
   if (out.area < opt_.min_person_pixels || out.area <= 0) {
-    std::memset(out.mask.data.data(), 0, out.mask.data.size());
+    clear_box(out.mask, out.box);
     out.area = 0, out.box = {};
     last_box_ = {};
     return false;
@@ -1570,7 +1578,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
   const Rect& r = out.box;
   const bool all_borders = r.x == 0 && r.y == 0 && r.x + r.width == w_ && r.y + r.height == h_;
   if (all_borders || out.area * 10 > 6 * w_ * h_) {
-    std::memset(out.mask.data.data(), 0, out.mask.data.size());
+    clear_box(out.mask, out.box);
     out.area = 0, out.box = {};
     out.status = SegmentStatus::BadFrame;
     last_box_ = {};

@@ -78,9 +78,13 @@ struct ScreenModel {
   double noise = 0;         // robust spread of its chroma along the screen direction (code values)
 };
 
+// Caller-owned and reused from frame to frame. Contract: the mask is zero outside box (as
+// segment() leaves it). segment() clears only the previous box's pixels, so a caller that
+// writes into the mask, or gives it a mask of its own, must zero it or widen box to cover
+// what it wrote (a fresh Silhouette, or a mask made as Image8(w, h, 1), is zero).
 struct Silhouette {
   Image8 mask;   // frame-sized, 255 = person, 0 = background (only the kept component)
-  Rect box;      // bounding box of the mask; empty when no person was found
+  Rect box;      // bounding box of the mask; empty when no person was found (then all zero)
   int area = 0;  // person pixels
   SegmentStatus status = SegmentStatus::NoPerson;
 };
@@ -135,6 +139,10 @@ class Segmenter {
   void classify_coarse(bool plate, long& key_bg, long& disagree, const CellRect& r, bool watch) noexcept;
   void plate_span(const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, std::size_t row, int bx0,
                   int step, int n, std::uint8_t* o, long& key_bg, long& disagree) const noexcept;
+  // The screen model's sample blocks, row by row: every 2nd block of the four block rows and
+  // columns along the frame's border (fn(bx, by, true)), every 8th of every 8th block row elsewhere.
+  template <class Fn>
+  void for_each_screen_sample(Fn&& fn) const noexcept;
   void estimate_screen() noexcept;
   bool match_plate() noexcept;
   void classify_span(int by, int bx0, int bx1, bool plate) noexcept;
