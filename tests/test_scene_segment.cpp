@@ -1,6 +1,7 @@
 // The segmenter on the harder studio scenes (offline/scene.h), bad frames and the clean plate.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -210,6 +211,46 @@ TEST_F(SceneTest, PlateRemovesTheChairTheKeyKeeps) {
   ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
   EXPECT_EQ(seg.plate_state(), PlateState::InUse);
   EXPECT_GE(mask_iou(sil.mask, truth), 0.95);
+}
+
+// A chair a few pixels clear of the leg, without a plate: the blocks' 3x3 majority joins what a
+// block or two of screen separate, but the pixels between are screen, so the mask is the person
+// alone (the gap decided per pixel, then the largest full-resolution piece). Not yet: two or
+// three pixels, where the blocks on both sides of the gap are sure person and filled unseen.
+TEST_F(SceneTest, ChairAFewPixelsAwayIsNotThePerson) {
+  SceneOptions so;
+  compose_scene(mask, &parts, so, frame, truth);
+  const Image8 bare = frame;
+  for (int gap = 4; gap <= 8; gap += 2) {
+    SCOPED_TRACE(gap);
+    // Shift the chair right until its nearest pixel is `gap` pixels (Chebyshev) from the person.
+    Rect at = chair;
+    int d = 0;
+    for (int dx = 0; dx < 60 && d < gap; ++dx) {
+      at.x = chair.x + dx;
+      so.prop = at;
+      compose_scene(mask, &parts, so, frame, truth);
+      d = 1 << 20;
+      for (int y = at.y; y < at.y + at.height; ++y)
+        for (int x = at.x; x < at.x + at.width; ++x) {
+          const std::size_t i = (static_cast<std::size_t>(y) * 640 + x) * 3;
+          if (frame.data[i] == bare.data[i] && frame.data[i + 1] == bare.data[i + 1] && frame.data[i + 2] == bare.data[i + 2]) continue;
+          for (int v = std::max(y - gap, 0); v <= std::min(y + gap, 479); ++v)
+            for (int u = std::max(x - gap, 0); u <= std::min(x + gap, 639); ++u)
+              if (truth.row(v)[u]) d = std::min(d, std::max(std::abs(u - x), std::abs(v - y)));
+        }
+    }
+    ASSERT_EQ(d, gap);
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    ASSERT_TRUE(seg.segment(frame.view_bgr(), sil));
+    int on_chair = 0;
+    for (int y = at.y; y < at.y + at.height; ++y)
+      for (int x = at.x; x < at.x + at.width; ++x) on_chair += sil.mask.row(y)[x] && !truth.row(y)[x];
+    EXPECT_LE(on_chair, 10);
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.97);
+    EXPECT_LE(sil.box.x + sil.box.width, mask_bounds(truth).x + mask_bounds(truth).width + 1);
+  }
 }
 
 TEST_F(SceneTest, IgnoreRegionsAreNeverThePerson) {

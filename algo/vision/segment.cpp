@@ -1354,7 +1354,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
   for (std::int32_t g = 0; g < ng; ++g) {
     const std::int32_t root = parent_[g];
     if (border_[root] || area_[root] > max_hole) continue;
-    std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 1, gaps_[g].x1 - gaps_[g].x0 + 1);
+    std::memset(km + static_cast<std::size_t>(gaps_[g].y + 1) * s + 1 + gaps_[g].x0, 2, gaps_[g].x1 - gaps_[g].x0 + 1);
   }
   if (++stamp_ == 0) {  // every 2^32 frames: no term is of this frame
     std::fill(terms_.begin(), terms_.end(), 0);
@@ -1383,15 +1383,18 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
         bx += 7;
         continue;
       }
-      const int self = r1[c];
-      const int n = r0[c - 1] + r0[c] + r0[c + 1] + r1[c - 1] + r1[c + 1] + r2[c - 1] + r2[c] + r2[c + 1];
+      const int self = r1[c];  // 1 kept run, 2 filled hole
+      const int n = (r0[c - 1] != 0) + (r0[c] != 0) + (r0[c + 1] != 0) + (r1[c - 1] != 0) + (r1[c + 1] != 0) +
+                    (r2[c - 1] != 0) + (r2[c] != 0) + (r2[c + 1] != 0);
       if (!self && n == 0) continue;
       const int x0 = 2 * bx, x1 = std::min(x0 + 1, w - 1);
-      // Filled without a look at its pixels: a kept block inside the component that is not
-      // uncertain (sure person, or a filled hole). Uncertain blocks (a blurred band) are
-      // decided per pixel wherever they are.
+      // Filled without a look at its pixels: a kept block inside the component that is sure
+      // person or a filled hole. Uncertain blocks (a blurred band) are decided per pixel
+      // wherever they are, and so are sure-background blocks the 3x3 majority kept: a gap of a
+      // block or two between the person and something beside them (a chair a few pixels
+      // away) is screen, not a bridge.
       const int cb = cls[static_cast<std::size_t>(by + 1) * s + 1 + bx];
-      const bool inner = self && n == 8 && cb != 1 && !(cb == 2 && opt_.mix_person && mixed_block(bx, by));
+      const bool inner = self && n == 8 && (cb == 2 || (cb == 0 && self == 2)) && !(cb == 2 && opt_.mix_person && mixed_block(bx, by));
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
       if (!inner) neighbours(bx, by, nb);
       bool any = false;
@@ -1408,6 +1411,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       }
     }
   }
+  if (area) area = connected(m, px0, py0, px1, py1);
   out.area = area;
   out.box = area ? Rect{px0, py0, px1 - px0 + 1, py1 - py0 + 1} : Rect{};
   if (area) {  // the block box can be a pixel wider than the mask: tighten it
@@ -1427,6 +1431,54 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
     while (out.box.height > 1 && row_empty(out.box.y)) ++out.box.y, --out.box.height;
     while (out.box.height > 1 && row_empty(out.box.y + out.box.height - 1)) --out.box.height;
   }
+}
+
+// The person is one piece at full resolution: the blocks' components (2x2 blocks, after the 3x3
+// majority) join what a few pixels of screen separate (a chair beside the leg). Of the refined
+// mask inside [x0, x1] x [y0, y1], only its largest 8-connected piece is kept, and its holes of
+// at most max_hole_pixels are filled at this resolution too (the majority shrinks a hole's
+// corners, which are then decided per pixel); the box is narrowed to the piece. Returns its
+// area. Uses tmp_ and the label buffers, which refine() is done with.
+int Segmenter::connected(std::uint8_t* m, int& x0, int& y0, int& x1, int& y1) noexcept {
+  const int s = stride_, w = w_;
+  std::uint8_t* g = tmp_.data();
+  for (int y = y0; y <= y1; ++y) {
+    const std::uint8_t* r = m + static_cast<std::size_t>(y) * w;
+    std::uint8_t* o = g + static_cast<std::size_t>(y + 1) * s + 1;
+    for (int x = x0; x <= x1; ++x) o[x] = r[x] & 1;
+  }
+  const std::int32_t nr = label(g, x0, y0, x1 + 1, y1 + 1);
+  std::int32_t best = -1;
+  int pieces = 0;
+  for (std::int32_t i = 0; i < nr; ++i)
+    if (parent_[i] == i) {
+      ++pieces;
+      if (best < 0 || area_[i] > area_[best]) best = i;
+    }
+  if (best < 0) return 0;
+  if (pieces > 1)
+    for (std::int32_t i = 0; i < nr; ++i)
+      if (parent_[i] != best)
+        std::memset(m + static_cast<std::size_t>(runs_[i].y) * w + runs_[i].x0, 0, runs_[i].x1 - runs_[i].x0 + 1);
+  const int area = area_[best];
+  Box b;
+  const std::int32_t nk = keep(nr, best, b);
+  const std::int32_t ng = holes(nk, b, opt_.max_hole_pixels);
+  x0 = b.x0, y0 = b.y0, x1 = b.x1, y1 = b.y1;
+  return area + fill_holes(m, ng, opt_.max_hole_pixels);
+}
+
+// Fills the full-resolution holes() of at most max_hole pixels into mask m; returns their area.
+int Segmenter::fill_holes(std::uint8_t* m, std::int32_t ng, int max_hole) noexcept {
+  int filled = 0;
+  for (std::int32_t g = 0; g < ng; ++g) {
+    const std::int32_t root = parent_[g];
+    if (border_[root] || area_[root] > max_hole) continue;
+    const int len = gaps_[g].x1 - gaps_[g].x0 + 1;
+    std::memset(m + static_cast<std::size_t>(gaps_[g].y) * w_ + gaps_[g].x0, 255, len);
+    filled += len;
+  }
+  return filled;
 }
 
 bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
@@ -1479,14 +1531,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     std::uint8_t* m = out.mask.data.data();
     for (std::int32_t k = 0; k < nk; ++k)
       std::memset(m + static_cast<std::size_t>(runs_[k].y) * w_ + runs_[k].x0, 255, runs_[k].x1 - runs_[k].x0 + 1);
-    int filled = 0;
-    for (std::int32_t g = 0; g < ng; ++g) {
-      const std::int32_t root = parent_[g];
-      if (border_[root] || area_[root] > opt_.max_hole_pixels) continue;
-      const int len = gaps_[g].x1 - gaps_[g].x0 + 1;
-      std::memset(m + static_cast<std::size_t>(gaps_[g].y) * w_ + gaps_[g].x0, 255, len);
-      filled += len;
-    }
+    const int filled = fill_holes(m, ng, opt_.max_hole_pixels);
     out.box = Rect{b.x0, b.y0, b.x1 - b.x0 + 1, b.y1 - b.y0 + 1};
     out.area = kept_area + filled;
     out.status = SegmentStatus::Person;
