@@ -1383,7 +1383,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
         bx += 7;
         continue;
       }
-      const int self = r1[c];  // 1 kept run, 2 filled hole
+      const int self = r1[c];  // 1 kept run, 2 filled hole (3: kept run of sure background, set below)
       const int n = (r0[c - 1] != 0) + (r0[c] != 0) + (r0[c + 1] != 0) + (r1[c - 1] != 0) + (r1[c + 1] != 0) +
                     (r2[c - 1] != 0) + (r2[c] != 0) + (r2[c + 1] != 0);
       if (!self && n == 0) continue;
@@ -1395,6 +1395,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       // away) is screen, not a bridge.
       const int cb = cls[static_cast<std::size_t>(by + 1) * s + 1 + bx];
       const bool inner = self && n == 8 && (cb == 2 || (cb == 0 && self == 2)) && !(cb == 2 && opt_.mix_person && mixed_block(bx, by));
+      if (self == 1 && cb == 0) km[static_cast<std::size_t>(by + 1) * s + c] = 3;  // for connected()'s hole fill
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
       if (!inner) neighbours(bx, by, nb);
       bool any = false;
@@ -1436,9 +1437,10 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
 // The person is one piece at full resolution: the blocks' components (2x2 blocks, after the 3x3
 // majority) join what a few pixels of screen separate (a chair beside the leg). Of the refined
 // mask inside [x0, x1] x [y0, y1], only its largest 8-connected piece is kept, and its holes of
-// at most max_hole_pixels are filled at this resolution too (the majority shrinks a hole's
-// corners, which are then decided per pixel); the box is narrowed to the piece. Returns its
-// area. Uses tmp_ and the label buffers, which refine() is done with.
+// at most max_hole_pixels are filled at this resolution too, where the blocks were a filled hole
+// or kept screen (the majority shrinks a hole's corners, which are then decided per pixel); the
+// box is narrowed to the piece. Returns its area. Uses tmp_ and the label buffers, which refine() is done with (not
+// fg_, the kept blocks).
 int Segmenter::connected(std::uint8_t* m, int& x0, int& y0, int& x1, int& y1) noexcept {
   const int s = stride_, w = w_;
   std::uint8_t* g = tmp_.data();
@@ -1465,18 +1467,29 @@ int Segmenter::connected(std::uint8_t* m, int& x0, int& y0, int& x1, int& y1) no
   const std::int32_t nk = keep(nr, best, b);
   const std::int32_t ng = holes(nk, b, opt_.max_hole_pixels);
   x0 = b.x0, y0 = b.y0, x1 = b.x1, y1 = b.y1;
-  return area + fill_holes(m, ng, opt_.max_hole_pixels);
+  return area + fill_holes(m, ng, opt_.max_hole_pixels, fg_.data());
 }
 
 // Fills the full-resolution holes() of at most max_hole pixels into mask m; returns their area.
-int Segmenter::fill_holes(std::uint8_t* m, std::int32_t ng, int max_hole) noexcept {
+// With blocks (refine()'s marks in fg_), only the pixels of the blocks that were filled unseen
+// before the per-pixel look at sure-background blocks: filled holes (2) and sure-background blocks
+// the 3x3 majority kept (3), such as a hole's corners. (Filling every hole of the kept blocks
+// also closes the screen between the legs and a prop: measured worse, see the branch's note.)
+int Segmenter::fill_holes(std::uint8_t* m, std::int32_t ng, int max_hole, const std::uint8_t* blocks) noexcept {
   int filled = 0;
   for (std::int32_t g = 0; g < ng; ++g) {
     const std::int32_t root = parent_[g];
     if (border_[root] || area_[root] > max_hole) continue;
-    const int len = gaps_[g].x1 - gaps_[g].x0 + 1;
-    std::memset(m + static_cast<std::size_t>(gaps_[g].y) * w_ + gaps_[g].x0, 255, len);
-    filled += len;
+    const Run& q = gaps_[g];
+    std::uint8_t* r = m + static_cast<std::size_t>(q.y) * w_;
+    if (!blocks) {
+      std::memset(r + q.x0, 255, q.x1 - q.x0 + 1);
+      filled += q.x1 - q.x0 + 1;
+      continue;
+    }
+    const std::uint8_t* b = blocks + static_cast<std::size_t>(q.y / 2 + 1) * stride_ + 1;
+    for (int x = q.x0; x <= q.x1; ++x)
+      if (b[x / 2] >= 2) r[x] = 255, ++filled;
   }
   return filled;
 }
@@ -1531,7 +1544,7 @@ bool Segmenter::segment(const FrameView& f, Silhouette& out) noexcept {
     std::uint8_t* m = out.mask.data.data();
     for (std::int32_t k = 0; k < nk; ++k)
       std::memset(m + static_cast<std::size_t>(runs_[k].y) * w_ + runs_[k].x0, 255, runs_[k].x1 - runs_[k].x0 + 1);
-    const int filled = fill_holes(m, ng, opt_.max_hole_pixels);
+    const int filled = fill_holes(m, ng, opt_.max_hole_pixels, nullptr);
     out.box = Rect{b.x0, b.y0, b.x1 - b.x0 + 1, b.y1 - b.y0 + 1};
     out.area = kept_area + filled;
     out.status = SegmentStatus::Person;

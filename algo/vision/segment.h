@@ -170,7 +170,7 @@ class Segmenter {
   bool key_leans_screen(int y, int u, int v) const noexcept;
   int plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept;
   int connected(std::uint8_t* m, int& x0, int& y0, int& x1, int& y1) noexcept;
-  int fill_holes(std::uint8_t* m, std::int32_t ng, int max_hole) noexcept;
+  int fill_holes(std::uint8_t* m, std::int32_t ng, int max_hole, const std::uint8_t* blocks) noexcept;
   void refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int max_hole, Silhouette& out) noexcept;
 
   int w_, h_, cw_, ch_;
