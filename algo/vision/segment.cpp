@@ -1447,7 +1447,9 @@ int Segmenter::connected(std::uint8_t* m, int& x0, int& y0, int& x1, int& y1) no
   for (int y = y0; y <= y1; ++y) {
     const std::uint8_t* r = m + static_cast<std::size_t>(y) * w;
     std::uint8_t* o = g + static_cast<std::size_t>(y + 1) * s + 1;
-    for (int x = x0; x <= x1; ++x) o[x] = r[x] & 1;
+    int x = x0;
+    for (; x + 8 <= x1 + 1; x += 8) store8(o + x, load8(r + x) & kOnes);  // 0/255 to 0/1
+    for (; x <= x1; ++x) o[x] = r[x] & 1;
   }
   const std::int32_t nr = label(g, x0, y0, x1 + 1, y1 + 1);
   std::int32_t best = -1;
