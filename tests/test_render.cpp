@@ -194,6 +194,42 @@ TEST_F(RenderTest, PartIdsMatchMask) {
   EXPECT_EQ(mask.row(b.y + b.height / 2)[320], 0);
 }
 
+// Seen from behind, the head hides the neck where they overlap (round the joint between them:
+// the head is the broader): no skin (Face-labelled) pixel at or above the head joint's row, even
+// when the head leans forward, away from the camera, so that the neck's centre is the nearer.
+// The renderer painted capsules by centre depth alone and put the neck over the back of the
+// head: a skin patch inside the hair where a face would be, which made nodes facing away
+// explain a face seen from the front (held-out 08_07, heading4 note).
+TEST_F(RenderTest, NeckDoesNotShowThroughTheBackOfTheHead) {
+  const Skeleton s = cmu_person(true);
+  const BodyModel m(s);
+  const SilhouetteRenderer r(m, cam);
+  const Projector proj(cam);
+  const int J = m.joint_count();
+  int head = -1;
+  for (int j = 0; j < J; ++j)
+    if (s.joints[j].name == "Head") head = j;
+  ASSERT_GE(head, 0);
+  for (const double lean : {0.0, 0.03, 0.06}) {
+    std::vector<Vec3> p = rest_points(s);
+    p[static_cast<std::size_t>(J + head)].z += lean;  // the head leans forward (+Z)
+    for (Vec3& v : p) v = Vec3{-v.x, v.y, -v.z};      // turned round: facing away from the camera
+    Image8 mask, parts;
+    r.render(p, mask, &parts);
+    double hx = 0, hy = 0, hd = 0;
+    ASSERT_TRUE(proj.project(p[static_cast<std::size_t>(head)], hx, hy, hd));
+    int skin_above = 0, hair = 0;
+    for (int y = 0; y <= static_cast<int>(hy); ++y)
+      for (int x = 0; x < parts.width; ++x) {
+        const PartLabel l = part_label_of(parts.row(y)[x]);
+        skin_above += l == PartLabel::Face ? 1 : 0;
+        hair += l == PartLabel::Hair ? 1 : 0;
+      }
+    EXPECT_GT(hair, 100) << "lean " << lean;
+    EXPECT_EQ(skin_above, 0) << "lean " << lean;
+  }
+}
+
 TEST_F(RenderTest, PointsBehindCameraAreClipped) {
   const Skeleton s = make_skeleton({{"A", nullptr, {0, 1, 0}}, {"B", "A", {0, 0, 8}}});
   const BodyModel m(s);

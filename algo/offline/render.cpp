@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -366,13 +367,22 @@ void SilhouetteRenderer::render(std::span<const Vec3> points, Image8& mask, Imag
   std::vector<std::pair<double, std::size_t>> order;
   order.reserve(caps.size());
   const Vec3 fwd = normalized(cam_.look_at - cam_.position);
+  std::optional<double> head_depth;
+  if (fg.head_from >= 0 && static_cast<std::size_t>(std::max(fg.head_from, fg.head_to)) < np)
+    head_depth = dot((points[fg.head_from] + points[fg.head_to]) * 0.5 - cam_.position, fwd);
   for (std::size_t i = 0; i < caps.size(); ++i) {
     const Capsule& c = caps[i];
     if (c.from < 0 || c.to < 0 || static_cast<std::size_t>(c.from) >= np ||
         static_cast<std::size_t>(c.to) >= np)
       continue;
     const Vec3 mid = (points[c.from] + points[c.to]) * 0.5;
-    order.emplace_back(dot(mid - cam_.position, fwd), i);
+    double depth = dot(mid - cam_.position, fwd);
+    // The neck never covers the head: where the two overlap (round the joint between them) the
+    // broader head is the nearer surface from every side. Ordered by its own centre, a neck a
+    // little nearer than the head's centre (a person facing away whose head leans forward) was
+    // painted over the back of the head, a skin patch inside the hair where a face would be.
+    if (c.part == kNeck && head_depth) depth = std::max(depth, *head_depth);
+    order.emplace_back(depth, i);
   }
   if (has_face) order.emplace_back(dot(face_centre - cam_.position, fwd), caps.size());
   std::sort(order.begin(), order.end(), [](const auto& l, const auto& r) {
