@@ -73,7 +73,7 @@ struct EvalArgs {
          facing = score_to_double(AppearanceOptions{}.facing_weight),
          turn_cost = score_to_double(TrackerOptions{}.turn_cost);
   unsigned colours = 0;
-  bool no_twins = false, retest = false;
+  bool no_twins = false;
   int head_weight = AppearanceOptions{}.head_weight;
   bool excess_cost = AppearanceOptions{}.excess_cost;
   bool assume_facing = false;
@@ -124,7 +124,6 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.appearance.head_weight = a.head_weight;
   opt.tracker.appearance.excess_cost = a.excess_cost;
   opt.tracker.twins = !a.no_twins;
-  opt.tracker.heading_retest = a.retest;
   opt.tracker.open_heading = !a.assume_facing;
   opt.trace = !a.trace.empty();
   std::string err;
@@ -172,9 +171,6 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--turn-cost", a->turn_cost, "What the path pays for turning round in one step (0: nothing)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 8.0));
-  cmd->add_flag("--heading-retest", a->retest,
-                "Free the next path's start when, over the last lag + 1 frames, the other heading has outscored the "
-                "committed node by more than the turn cost (off by default)");
   cmd->add_flag("--no-twins", a->no_twins, "Leave the hypotheses' heading and mirror twins out of the candidates");
   cmd->add_option("--head-weight", a->head_weight, "How many times the colour cue counts the head's samples")
       ->capture_default_str()

@@ -11,7 +11,7 @@
 #
 # --tuning: the tuning split instead (06_01, 06_10, 06_14 rendered as a third person,
 # --girth 0.9 --limbs 1.05 --colours 3). Choose weights and thresholds there, never on the
-# held-out rows. Extra options after `--` go to every eval run (e.g. `-- --heading-retest`).
+# held-out rows. Extra options after `--` go to every eval run (e.g. `-- --facing 0`).
 # --trace: also write each run's per-frame CSV (eval --trace) to DIR; --table-only: print the
 # table from DIR's last run without running eval again.
 # Data: $POSEGRAPH_MOCAP_DIR, else ../shared/mocap/train beside the checkout. Per-run outputs

@@ -173,22 +173,6 @@ TEST(FacingCmu, TurnsAround) {
   }
 }
 
-TEST(FacingCmu, HeadingReTestLetsThePathTurnBack) {
-  POSEGRAPH_REQUIRE_MOCAP();
-  // 07_01 starting facing away: the start-up rule gets the heading right, then the path flips at
-  // frame 24 and, anchored next to the committed node, cannot get back where the colours favour
-  // the right heading (the right-heading candidates out-score it, but the twins next to it match
-  // poorly). The re-test frees the next path's start once the other heading has out-scored the
-  // committed node by more than the turn cost over the last lag + 1 frames. Measured (default
-  // graph without the held-out subjects): heading wrong 70.0 % -> 56.2 %, path 279.9 -> 250.3 mm.
-  EvalOptions with = other_person(180);
-  with.tracker.heading_retest = true;
-  const ClipEval off = eval("07_01", other_person(180));
-  const ClipEval on = eval("07_01", with);
-  EXPECT_LT(on.heading_wrong, off.heading_wrong);
-  EXPECT_LT(on.path_mm, off.path_mm);
-}
-
 TEST(FacingCmu, ArmsCrossInFront) {
   POSEGRAPH_REQUIRE_MOCAP();
   // Punches and strikes: the forearms cross in front of the shirt. As recorded, 02_05 faces away

@@ -39,8 +39,7 @@ Tracker::Tracker(const Graph& g, const TrackerOptions& opt)
       views_(static_cast<std::size_t>(lag_ + 1)),
       view_ids_(static_cast<std::size_t>(lag_ + 1)),
       path_(static_cast<std::size_t>(lag_ + 1)),
-      ends_(static_cast<std::size_t>(n_)),
-      retest_(static_cast<std::size_t>(lag_ + 1), 0) {
+      ends_(static_cast<std::size_t>(n_)) {
   const std::vector<int> major = major_joints(g.skeleton());
   for (int v = 0; v < n_; ++v) heading_[static_cast<std::size_t>(v)] = posture_heading_256(g.skeleton(), major, g.positions(v));
   for (Slot& s : ring_) {
@@ -56,7 +55,6 @@ void Tracker::reset(int node) noexcept {
   head_ = filled_ = 0;
   low_run_ = research_left_ = no_person_run_ = 0;
   free_start_ = false;
-  retest_sum_ = 0, retest_count_ = 0;
   heading_open_ = opt_.open_heading && opt_.twins && app_.on() && g_.has_parts();
   app_.reset();
   seeds_[0] = static_cast<std::uint32_t>(committed_);
@@ -229,23 +227,8 @@ bool Tracker::commit(TrackOutput& out) noexcept {
   }
   out.node = static_cast<std::uint32_t>(committed_);
   out.score = 0;
-  Score own = 0, other = 0;
-  bool has_other = false;
-  const std::uint8_t hc = heading_[static_cast<std::size_t>(committed_)];
-  for (int i = 0; i < first.count; ++i) {
-    const Scored& st = first.states[static_cast<std::size_t>(i)];
-    if (st.node == out.node) out.score = first.ncc[static_cast<std::size_t>(i)], own = st.score;
-    if (HeadingCost::flipped(heading_[st.node], hc) && (!has_other || st.score > other)) other = st.score, has_other = true;
-  }
-  // Heading re-test: the other heading's support over the last lag + 1 committed frames.
-  if (opt_.heading_retest && opt_.mode == TrackMode::Trimmed && !heading_open_ && first.penalised) {
-    const std::size_t at = static_cast<std::size_t>(retest_count_ % (lag_ + 1));
-    if (retest_count_ >= lag_ + 1) retest_sum_ -= retest_[at];
-    retest_[at] = has_other ? other - own : 0;
-    retest_sum_ += retest_[at];
-    ++retest_count_;
-    if (retest_count_ >= lag_ + 1 && retest_sum_ > opt_.turn_cost) free_start_ = true, retest_sum_ = 0, retest_count_ = 0;
-  }
+  for (int i = 0; i < first.count; ++i)
+    if (first.states[static_cast<std::size_t>(i)].node == out.node) out.score = first.ncc[static_cast<std::size_t>(i)];
   if (!first.person) {
     out.status = TrackStatus::NoPerson;
   } else if (first.searching) {

@@ -48,14 +48,6 @@ struct TrackerOptions {
   // heading from the colours of the whole window (face and hands share skin colour, hair
   // differs). Has effect only with the appearance cue on.
   bool open_heading = true;
-  // Mid-clip heading re-test: when, over the last lag + 1 committed frames, the best candidate
-  // facing the other way outscored the committed node by more than turn_cost in total, the next
-  // commit's path starts free (not anchored next to the committed node), so it can reach the
-  // other heading's postures even where the graph has no short way there. Needs the appearance
-  // cue (the scores compared are the silhouette's with the colour penalty). Off by default: on
-  // the tuning split (06_01, 06_10, 06_14; two renderings, three conditions) it is within
-  // +-0.2 mm (almost nothing flips there), so the tuning split does not choose it (issue 9 note).
-  bool heading_retest = false;
   AppearanceOptions appearance;      // the live colour model (weight 0: silhouette only)
 };
 
@@ -134,9 +126,6 @@ class Tracker {
   std::vector<std::int64_t> view_ids_;  // the window's frame numbers (PathSelector's ids)
   std::vector<std::uint32_t> path_;
   std::vector<std::pair<std::int64_t, std::uint32_t>> ends_;
-  std::vector<Score> retest_;  // heading_retest: per committed frame, other heading's best minus the committed
-  std::int64_t retest_sum_ = 0;
-  int retest_count_ = 0;
   TrackerCounters counters_;
 };
 
