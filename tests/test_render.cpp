@@ -230,6 +230,42 @@ TEST_F(RenderTest, NeckDoesNotShowThroughTheBackOfTheHead) {
   }
 }
 
+// The face decal shows where the head's front faces the camera, whichever way the head tilts:
+// seen from the front with the head bowed, the face is there (above the head joint's row);
+// seen from behind with the head bowed, it is not. The decal was ordered by its own centre,
+// which sits below the head's centre along the head: a bowed head put it behind the head
+// capsule from the front (no face on a person facing the camera, tuning 06_14 facing away) and
+// in front of it from behind (a face on the back of the head, held-out 02_05; heading5 note).
+TEST_F(RenderTest, FaceShowsOnlyWhereTheHeadFacesTheCamera) {
+  const Skeleton s = cmu_person(true);
+  const BodyModel m(s);
+  const SilhouetteRenderer r(m, cam);
+  const Projector proj(cam);
+  const int J = m.joint_count();
+  int head = -1;
+  for (int j = 0; j < J; ++j)
+    if (s.joints[j].name == "Head") head = j;
+  ASSERT_GE(head, 0);
+  for (const bool away : {false, true})
+    for (const double lean : {0.0, 0.04, 0.08, 0.12}) {
+      std::vector<Vec3> p = rest_points(s);
+      p[static_cast<std::size_t>(J + head)].z += lean;  // the head bows forward (+Z)
+      if (away)
+        for (Vec3& v : p) v = Vec3{-v.x, v.y, -v.z};
+      Image8 mask, parts;
+      r.render(p, mask, &parts);
+      double hx = 0, hy = 0, hd = 0;
+      ASSERT_TRUE(proj.project(p[static_cast<std::size_t>(head)], hx, hy, hd));
+      int face = 0;
+      for (int y = 0; y <= static_cast<int>(hy); ++y)
+        for (int x = 0; x < parts.width; ++x) face += part_label_of(parts.row(y)[x]) == PartLabel::Face ? 1 : 0;
+      if (away)
+        EXPECT_EQ(face, 0) << "from behind, lean " << lean;
+      else
+        EXPECT_GT(face, 50) << "from the front, lean " << lean;
+    }
+}
+
 TEST_F(RenderTest, PointsBehindCameraAreClipped) {
   const Skeleton s = make_skeleton({{"A", nullptr, {0, 1, 0}}, {"B", "A", {0, 0, 8}}});
   const BodyModel m(s);

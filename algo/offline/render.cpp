@@ -322,7 +322,8 @@ void SilhouetteRenderer::render(std::span<const Vec3> points, Image8& mask, Imag
     const Vec3 up = normalized(h1 - h0);
     Vec3 fwd = cross(points[fg.shoulder_l] - points[fg.shoulder_r], up);
     fwd = normalized(fwd - up * dot(fwd, up));
-    if (norm(fwd) > 0.5) {
+    // Only where the head's front faces the camera (not by the decal's depth order alone: see below).
+    if (norm(fwd) > 0.5 && dot(fwd, cam_.position - (h0 + h1) * 0.5) > 0) {
       face_centre = (h0 + h1) * 0.5 + fwd * (0.25 * fg.radius) - up * (0.2 * norm(h1 - h0));
       has_face = true;
     }
@@ -384,7 +385,13 @@ void SilhouetteRenderer::render(std::span<const Vec3> points, Image8& mask, Imag
     if (c.part == kNeck && head_depth) depth = std::max(depth, *head_depth);
     order.emplace_back(depth, i);
   }
-  if (has_face) order.emplace_back(dot(face_centre - cam_.position, fwd), caps.size());
+  // The face decal is painted right after the head, never before it. Its centre sits below the
+  // head's centre along the head, so by its own depth a bowed head facing the camera hid its face
+  // under the head capsule (and one facing away showed a face on the back of the head).
+  if (has_face)
+    order.emplace_back(head_depth ? std::min(dot(face_centre - cam_.position, fwd), *head_depth)
+                                  : dot(face_centre - cam_.position, fwd),
+                       caps.size());
   std::sort(order.begin(), order.end(), [](const auto& l, const auto& r) {
     return l.first > r.first || (l.first == r.first && l.second < r.second);
   });
