@@ -200,7 +200,13 @@ TEST_F(RenderTest, PartIdsMatchMask) {
 // The renderer painted capsules by centre depth alone and put the neck over the back of the
 // head: a skin patch inside the hair where a face would be, which made nodes facing away
 // explain a face seen from the front (held-out 08_07, heading4 note).
-TEST_F(RenderTest, NeckDoesNotShowThroughTheBackOfTheHead) {
+// Renders the synthetic CMU-named person with the head bowed `lean` metres forward (+Z), facing
+// the camera or turned round, and counts the Face and Hair labels at or above the head joint's
+// image row.
+struct HeadLabels {
+  int face = 0, hair = 0;
+};
+HeadLabels head_labels(const CameraModel& cam, double lean, bool away) {
   const Skeleton s = cmu_person(true);
   const BodyModel m(s);
   const SilhouetteRenderer r(m, cam);
@@ -209,24 +215,33 @@ TEST_F(RenderTest, NeckDoesNotShowThroughTheBackOfTheHead) {
   int head = -1;
   for (int j = 0; j < J; ++j)
     if (s.joints[j].name == "Head") head = j;
-  ASSERT_GE(head, 0);
+  EXPECT_GE(head, 0);
+  HeadLabels out;
+  if (head < 0) return out;
+  std::vector<Vec3> p = rest_points(s);
+  p[static_cast<std::size_t>(J + head)].z += lean;
+  if (away)
+    for (Vec3& v : p) v = Vec3{-v.x, v.y, -v.z};
+  Image8 mask, parts;
+  r.render(p, mask, &parts);
+  double hx = 0, hy = 0, hd = 0;
+  EXPECT_TRUE(proj.project(p[static_cast<std::size_t>(head)], hx, hy, hd));
+  for (int y = 0; y <= static_cast<int>(hy); ++y)
+    for (int x = 0; x < parts.width; ++x) {
+      const PartLabel l = part_label_of(parts.row(y)[x]);
+      out.face += l == PartLabel::Face ? 1 : 0;
+      out.hair += l == PartLabel::Hair ? 1 : 0;
+    }
+  return out;
+}
+
+TEST_F(RenderTest, NeckDoesNotShowThroughTheBackOfTheHead) {
+  // Facing away with the head leaning forward: no skin (the neck is labelled Face) above the
+  // head joint, and the back of the head is hair.
   for (const double lean : {0.0, 0.03, 0.06}) {
-    std::vector<Vec3> p = rest_points(s);
-    p[static_cast<std::size_t>(J + head)].z += lean;  // the head leans forward (+Z)
-    for (Vec3& v : p) v = Vec3{-v.x, v.y, -v.z};      // turned round: facing away from the camera
-    Image8 mask, parts;
-    r.render(p, mask, &parts);
-    double hx = 0, hy = 0, hd = 0;
-    ASSERT_TRUE(proj.project(p[static_cast<std::size_t>(head)], hx, hy, hd));
-    int skin_above = 0, hair = 0;
-    for (int y = 0; y <= static_cast<int>(hy); ++y)
-      for (int x = 0; x < parts.width; ++x) {
-        const PartLabel l = part_label_of(parts.row(y)[x]);
-        skin_above += l == PartLabel::Face ? 1 : 0;
-        hair += l == PartLabel::Hair ? 1 : 0;
-      }
-    EXPECT_GT(hair, 100) << "lean " << lean;
-    EXPECT_EQ(skin_above, 0) << "lean " << lean;
+    const HeadLabels h = head_labels(cam, lean, true);
+    EXPECT_GT(h.hair, 100) << "lean " << lean;
+    EXPECT_EQ(h.face, 0) << "lean " << lean;
   }
 }
 
@@ -237,28 +252,9 @@ TEST_F(RenderTest, NeckDoesNotShowThroughTheBackOfTheHead) {
 // capsule from the front (no face on a person facing the camera, tuning 06_14 facing away) and
 // in front of it from behind (a face on the back of the head, held-out 02_05; heading5 note).
 TEST_F(RenderTest, FaceShowsOnlyWhereTheHeadFacesTheCamera) {
-  const Skeleton s = cmu_person(true);
-  const BodyModel m(s);
-  const SilhouetteRenderer r(m, cam);
-  const Projector proj(cam);
-  const int J = m.joint_count();
-  int head = -1;
-  for (int j = 0; j < J; ++j)
-    if (s.joints[j].name == "Head") head = j;
-  ASSERT_GE(head, 0);
   for (const bool away : {false, true})
     for (const double lean : {0.0, 0.04, 0.08, 0.12}) {
-      std::vector<Vec3> p = rest_points(s);
-      p[static_cast<std::size_t>(J + head)].z += lean;  // the head bows forward (+Z)
-      if (away)
-        for (Vec3& v : p) v = Vec3{-v.x, v.y, -v.z};
-      Image8 mask, parts;
-      r.render(p, mask, &parts);
-      double hx = 0, hy = 0, hd = 0;
-      ASSERT_TRUE(proj.project(p[static_cast<std::size_t>(head)], hx, hy, hd));
-      int face = 0;
-      for (int y = 0; y <= static_cast<int>(hy); ++y)
-        for (int x = 0; x < parts.width; ++x) face += part_label_of(parts.row(y)[x]) == PartLabel::Face ? 1 : 0;
+      const int face = head_labels(cam, lean, away).face;
       if (away)
         EXPECT_EQ(face, 0) << "from behind, lean " << lean;
       else
