@@ -139,6 +139,15 @@ Score AppearanceModel::finish(std::uint64_t terms, std::uint64_t facing) const n
   return static_cast<Score>((mean_q15 * opt_.weight + facing_q15 * opt_.facing_weight) >> 15);
 }
 
+// The vector forms' sums as the per-sample tables pack them: weight x cost in the low word, the
+// weights above (head samples count head_weight times); then finish().
+Score AppearanceModel::finish_counts(std::uint64_t body, std::uint64_t head, std::uint64_t n_all,
+                                     std::uint64_t n_head, std::uint64_t called, std::uint64_t wrong) const noexcept {
+  const std::uint64_t w = static_cast<std::uint64_t>(opt_.head_weight);
+  const std::uint64_t sum = body + w * head, n = n_all - n_head + w * n_head;
+  return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
+}
+
 #if (defined(__SSE2__) && defined(__x86_64__)) || defined(__aarch64__)
 namespace {
 constexpr bool every_label_has_a_class() {
@@ -220,10 +229,7 @@ Score AppearanceModel::penalty(int node) const noexcept {
   auto total = [](__m128i v) {
     return static_cast<std::uint64_t>(_mm_cvtsi128_si64(v)) + static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(v, v)));
   };
-  // As the per-sample tables sum them: weight x cost in the low word, the weights above.
-  const std::uint64_t w = static_cast<std::uint64_t>(opt_.head_weight);
-  const std::uint64_t sum = total(body) + w * total(headc), n = n_all - n_head + w * n_head;
-  return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
+  return finish_counts(total(body), total(headc), n_all, n_head, called, wrong);
 }
 #elif defined(__aarch64__)
 // NEON, 16 samples at a time: one table look-up gives each label's class, two more (over the
@@ -285,10 +291,7 @@ Score AppearanceModel::penalty(int node) const noexcept {
       n8 = h8 = called8 = wrong8 = zero;
     }
   }
-  // As the per-sample tables sum them: weight x cost in the low word, the weights above.
-  const std::uint64_t w = static_cast<std::uint64_t>(opt_.head_weight);
-  const std::uint64_t sum = body + w * headc, n = n_all - n_head + w * n_head;
-  return finish(sum + (n << 32), facing_ ? called + (wrong << 32) : 0);
+  return finish_counts(body, headc, n_all, n_head, called, wrong);
 }
 #else
 const char* AppearanceModel::penalty_form() noexcept { return "scalar"; }

@@ -110,6 +110,9 @@ class AppearanceModel {
   std::vector<std::uint8_t> block_cost_;   // classes x padded_
   std::vector<std::uint8_t> block_masks_;  // 3 x padded_
   Score finish(std::uint64_t terms, std::uint64_t facing) const noexcept;
+  // penalty()'s vector forms: cost sums and sample counts (body and head apart) to finish().
+  Score finish_counts(std::uint64_t body, std::uint64_t head, std::uint64_t n_all, std::uint64_t n_head,
+                      std::uint64_t called, std::uint64_t wrong) const noexcept;
 };
 
 }  // namespace posegraph
