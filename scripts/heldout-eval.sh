@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Issue 9's held-out evaluation: a graph without the held-out subjects (02, 07, 08, 09) and the
-# tuning clips (06_01, 06_10, 06_14), at the default build settings (node threshold 0.25 m, the
-# 16 nearest neighbours plus temporal edges), cached under build/; then `posegraph eval` on the
+# tuning clips (06_01, 06_06, 06_10, 06_11, 06_14, 01_01), at the default build settings (node
+# threshold 0.25 m, the 16 nearest neighbours plus temporal edges), cached under build/; then `posegraph eval` on the
 # held-out clips rendered as another person (--girth 1.15 --limbs 0.93 --colours 7) in three
 # conditions: as recorded, starting facing away (--heading 180) and turning round mid-clip
 # (--turn 180). Prints one table: subject, condition, path mm, oracle mm, single node mm,
@@ -9,9 +9,12 @@
 #
 #   scripts/heldout-eval.sh [--tuning] [--trace] [--table-only] [--posegraph BIN] [--out DIR] [-- EVAL OPTIONS]
 #
-# --tuning: the tuning split instead (06_01, 06_10, 06_14 rendered as a third person,
-# --girth 0.9 --limbs 1.05 --colours 3). Choose weights and thresholds there, never on the
-# held-out rows. Extra options after `--` go to every eval run (e.g. `-- --facing 0`).
+# --tuning: the tuning split instead (06_01, 06_06, 06_10, 06_11, 06_14, 01_01 rendered as a
+# third person, --girth 0.9 --limbs 1.05 --colours 3). Choose weights and thresholds there, never
+# on the held-out rows. The clips were picked by their MANIFEST descriptions for what makes the
+# heading hard: walking (06_01), backward dribble (06_06), 90-degree left and right turns (06_10,
+# 06_11), crossover dribble and shooting (06_14), forward jumps and turning round (01_01).
+# Extra options after `--` go to every eval run (e.g. `-- --facing 0`).
 # --trace: also write each run's per-frame CSV (eval --trace) to DIR; --table-only: print the
 # table from DIR's last run without running eval again.
 # Data: $POSEGRAPH_MOCAP_DIR, else ../shared/mocap/train beside the checkout. Per-run outputs
@@ -32,7 +35,7 @@ while (($#)); do
     --trace) trace=1 ;;
     --table-only) run=0 ;;
     --) shift; extra=("$@"); break ;;
-    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "heldout-eval.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -46,7 +49,8 @@ mkdir -p "$root/build/heldout" "$out"
 # The graph: built when missing (delete it after changing the data or the graph format).
 graph="$root/build/heldout/heldout-0.25-k16.pgraph"
 excl=(--exclude '02_*' --exclude '07_*' --exclude '08_*' --exclude '09_*'
-      --exclude '06_01*' --exclude '06_10*' --exclude '06_14*')
+      --exclude '06_01*' --exclude '06_06*' --exclude '06_10*' --exclude '06_11*' --exclude '06_14*'
+      --exclude '01_01*')
 if [[ ! -s "$graph" ]]; then
   echo "building $graph (once; under a minute)" >&2
   nice "$bin" build --bvh "$mocap" "${excl[@]}" --out "$graph.tmp" >&2
@@ -57,7 +61,7 @@ if [[ $split == heldout ]]; then
   clips=(02_01 02_02 02_03 02_05 07_01 07_04 07_12 08_01 08_04 08_07 09_01 09_05 09_10 09_12)
   person=(--girth 1.15 --limbs 0.93 --colours 7)
 else
-  clips=(06_01 06_10 06_14)
+  clips=(06_01 06_06 06_10 06_11 06_14 01_01)
   person=(--girth 0.9 --limbs 1.05 --colours 3)
 fi
 files=()
