@@ -9,11 +9,13 @@
 #
 #   scripts/heldout-eval.sh [--tuning] [--trace] [--table-only] [--posegraph BIN] [--out DIR] [-- EVAL OPTIONS]
 #
-# --tuning: the tuning split instead (06_01, 06_06, 06_10, 06_11, 06_14, 01_01 rendered as a
-# third person, --girth 0.9 --limbs 1.05 --colours 3). Choose weights and thresholds there, never
-# on the held-out rows. The clips were picked by their MANIFEST descriptions for what makes the
-# heading hard: walking (06_01), backward dribble (06_06), 90-degree left and right turns (06_10,
-# 06_11), crossover dribble and shooting (06_14), forward jumps and turning round (01_01).
+# --tuning: the tuning split instead (06_01, 06_06, 06_10, 06_11, 06_14, 01_01), rendered as two
+# more people, c3 (--girth 0.9 --limbs 1.05 --colours 3) and c5 (--girth 1.05 --limbs 0.97
+# --colours 5; c5's colours make more heading errors); rows per subject and person ("06/c3").
+# Choose weights and thresholds there, never on the held-out rows. The clips were picked by their
+# MANIFEST descriptions for what makes the heading hard: walking (06_01), backward dribble
+# (06_06), 90-degree left and right turns (06_10, 06_11), crossover dribble and shooting (06_14),
+# forward jumps and turning round (01_01).
 # Extra options after `--` go to every eval run (e.g. `-- --facing 0`).
 # --trace: also write each run's per-frame CSV (eval --trace) to DIR; --table-only: print the
 # table from DIR's last run without running eval again.
@@ -35,7 +37,7 @@ while (($#)); do
     --trace) trace=1 ;;
     --table-only) run=0 ;;
     --) shift; extra=("$@"); break ;;
-    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "heldout-eval.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -57,49 +59,65 @@ if [[ ! -s "$graph" ]]; then
   mv "$graph.tmp" "$graph"
 fi
 
+# Each person: a name for the table's rows ("" for the held-out one) and the render options.
 if [[ $split == heldout ]]; then
   clips=(02_01 02_02 02_03 02_05 07_01 07_04 07_12 08_01 08_04 08_07 09_01 09_05 09_10 09_12)
-  person=(--girth 1.15 --limbs 0.93 --colours 7)
+  names=("")
+  persons=("--girth 1.15 --limbs 0.93 --colours 7")
 else
   clips=(06_01 06_06 06_10 06_11 06_14 01_01)
-  person=(--girth 0.9 --limbs 1.05 --colours 3)
+  names=(c3 c5)
+  persons=("--girth 0.9 --limbs 1.05 --colours 3" "--girth 1.05 --limbs 0.97 --colours 5")
 fi
 files=()
 for c in "${clips[@]}"; do files+=("$mocap/$c.bvh"); done
 
 declare -A cond=([recorded]="" [away]="--heading 180" [turn]="--turn 180")
-if ((run)); then
-for c in recorded away turn; do
-  tr=()
-  ((trace)) && tr=(--trace "$out/$split-$c.csv")
-  # shellcheck disable=SC2086
-  nice "$bin" eval --graph "$graph" --bvh "${files[@]}" --no-full "${person[@]}" ${cond[$c]} "${tr[@]}" "${extra[@]}" \
-    >"$out/$split-$c.txt" 2>"$out/$split-$c.log"
+tables=()
+for i in "${!persons[@]}"; do
+  base="$split${names[$i]:+.${names[$i]}}"
+  for c in recorded away turn; do
+    tables+=("$out/$base-$c.txt")
+    ((run)) || continue
+    tr=()
+    ((trace)) && tr=(--trace "$out/$base-$c.csv")
+    # shellcheck disable=SC2086
+    nice "$bin" eval --graph "$graph" --bvh "${files[@]}" --no-full ${persons[$i]} ${cond[$c]} "${tr[@]}" "${extra[@]}" \
+      >"$out/$base-$c.txt" 2>"$out/$base-$c.log"
+  done
 done
-fi
 
-# One row per subject and condition, frame-weighted as eval's overall row; then the totals.
+# One row per subject (and person, as subject/name) and condition, frame-weighted as eval's
+# overall row; then the totals per person and, with two people, over both.
 awk '
-  FNR == 1 { c = FILENAME; sub(/.*-/, "", c); sub(/\.txt$/, "", c); conds[++nc] = c; next }
+  FNR == 1 {
+    c = FILENAME; sub(/.*\//, "", c); sub(/\.txt$/, "", c)
+    who = c; sub(/-[^-]*$/, "", who); sub(/^[^.]*/, "", who); sub(/^\./, "/", who)
+    sub(/.*-/, "", c); if (!(c in cseen)) { cseen[c] = 1; conds[++nc] = c }
+    if (!(who in wseen)) { wseen[who] = 1; whos[++nwho] = who }
+    next
+  }
   $1 == "overall" { next }
   {
-    s = substr($1, 1, 2); f = $2
+    s = substr($1, 1, 2) who; f = $2
     key = s SUBSEP c
-    if (!(key in fr)) { if (!(s in seen)) { seen[s] = 1; subj[++ns] = s } }
-    fr[key] += f; p[key] += $3 * f; o[key] += $6 * f; sg[key] += $7 * f
-    hw = $10; sub(/%/, "", hw); h[key] += hw * f / 100
-    if ($3 > $7) worse[key] = worse[key] " " $1
-    n[key]++; if ($3 > $7) nw[key]++
-    T = "all" SUBSEP c; fr[T] += f; p[T] += $3 * f; o[T] += $6 * f; sg[T] += $7 * f; h[T] += hw * f / 100
-    n[T]++; if ($3 > $7) nw[T]++
+    if (!(s in seen)) { seen[s] = 1; subj[++ns] = s }
+    hw = $10; sub(/%/, "", hw)
+    split(key SUBSEP "all" who SUBSEP c SUBSEP "all" SUBSEP c, ks, SUBSEP)
+    for (t = 1; t <= (who == "" ? 3 : 5); t += 2) {
+      K = ks[t] SUBSEP ks[t + 1]
+      fr[K] += f; p[K] += $3 * f; o[K] += $6 * f; sg[K] += $7 * f; h[K] += hw * f / 100
+      n[K]++; if ($3 > $7) { nw[K]++; if (t == 1) worse[K] = worse[K] " " $1 }
+    }
   }
   END {
     printf "%-7s %-9s %6s %8s %8s %8s %8s %7s  %s\n", "subject", "condition", "frames", "path_mm", "oracle", "single",
            "path/orc", "head!%", "path>single"
-    subj[++ns] = "all"
+    for (w = 1; w <= nwho; ++w) subj[++ns] = "all" whos[w]
+    if (nwho > 1) subj[++ns] = "all"
     for (i = 1; i <= ns; ++i) for (j = 1; j <= nc; ++j) {
       k = subj[i] SUBSEP conds[j]; if (!(k in fr)) continue
       printf "%-7s %-9s %6d %8.1f %8.1f %8.1f %8.2f %6.1f%%  %d/%d%s\n", subj[i], conds[j], fr[k], p[k] / fr[k],
              o[k] / fr[k], sg[k] / fr[k], p[k] / o[k], 100 * h[k] / fr[k], nw[k], n[k], worse[k]
     }
-  }' "$out/$split-recorded.txt" "$out/$split-away.txt" "$out/$split-turn.txt"
+  }' "${tables[@]}"
