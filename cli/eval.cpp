@@ -71,6 +71,7 @@ struct EvalArgs {
   bool no_full = false;
   double girth = 1, limbs = 1, heading = 0, turn = 0, appearance = score_to_double(AppearanceOptions{}.weight),
          facing = score_to_double(AppearanceOptions{}.facing_weight),
+         absent_head = score_to_double(AppearanceOptions{}.absent_head),
          turn_cost = score_to_double(TrackerOptions{}.turn_cost);
   unsigned colours = 0;
   bool no_twins = false;
@@ -120,6 +121,7 @@ int run_eval(const EvalArgs& a) {
   opt.heading_deg = a.heading, opt.turn_deg = a.turn;
   opt.tracker.appearance.weight = static_cast<Score>(std::lround(a.appearance * kScoreOne));
   opt.tracker.appearance.facing_weight = static_cast<Score>(std::lround(a.facing * kScoreOne));
+  opt.tracker.appearance.absent_head = static_cast<Score>(std::lround(a.absent_head * kScoreOne));
   opt.tracker.turn_cost = static_cast<Score>(std::lround(a.turn_cost * kScoreOne));
   opt.tracker.appearance.head_weight = a.head_weight;
   opt.tracker.appearance.excess_cost = a.excess_cost;
@@ -168,6 +170,10 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--facing", a->facing, "Weight of the facing cue (skin or hair under the head labels; 0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 8.0));
+  cmd->add_option("--absent-head", a->absent_head,
+                  "How wrong the facing cue counts each head sample a node lacks below its floor of 8 (0: not at all)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--turn-cost", a->turn_cost, "What the path pays for turning round in one step (0: nothing)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 8.0));

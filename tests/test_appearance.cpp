@@ -3,6 +3,8 @@
 // every node, on sample counts that do and do not fill 16-sample blocks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <random>
 
 #include "algo/graph/graph.h"
@@ -98,4 +100,59 @@ TEST(Appearance, PenaltyEqualsThePerSampleTables) {
   }
   EXPECT_EQ(compared, 3 * 4 * 12 * 12);
   EXPECT_GT(nonzero, compared / 2);
+}
+
+TEST(Appearance, ANodeShowingNoHeadDoesNotBeatAHeadThatMatches) {
+  // Three postures at 32x48 (16x24 samples): the head (row 0 hair, rows 1-3 face) facing the
+  // camera, its twin facing away (rows 0-3 hair), and one whose labels show shirt where the head
+  // is (a bowed head hidden behind the shoulders). The live head is hair on top and skin below,
+  // but for one face sample that reads hair. The facing cue alone (colour weight 0) must rank the
+  // matching head first and the head facing away last; without AppearanceOptions::absent_head the
+  // node without a head pays nothing and comes first (held-out 02_05, issue 9).
+  const CanonicalSize size{32, 48};
+  GraphContents c = test::small_contents(4, size);
+  const int gw = size.width / kColourStep, samples = colour_sample_count(size);
+  ASSERT_EQ(samples, gw * (size.height / kColourStep));
+  c.parts.assign(static_cast<std::size_t>(4 * samples), static_cast<std::uint8_t>(PartLabel::None));
+  std::vector<std::uint8_t> live(static_cast<std::size_t>(4 * samples), 0);
+  const std::array<std::uint8_t, 3> hair{40, 128, 128}, skin{150, 110, 150}, shirt{90, 190, 70};
+  auto set = [&](int node, int x, int y, PartLabel l) {
+    c.parts[static_cast<std::size_t>(node * samples + y * gw + x)] = static_cast<std::uint8_t>(l);
+  };
+  auto see = [&](int x, int y, const std::array<std::uint8_t, 3>& col) {
+    std::uint8_t* p = live.data() + 4 * (y * gw + x);
+    std::copy(col.begin(), col.end(), p);
+    p[3] = 1;
+  };
+  for (int node = 0; node < 4; ++node) {
+    for (int y = 0; y < 4; ++y)
+      for (int x = 6; x < 10; ++x)
+        set(node, x, y, node >= 2 ? PartLabel::Torso : y == 0 || node == 1 ? PartLabel::Hair : PartLabel::Face);
+    for (int y = 4; y < 16; ++y)
+      for (int x = 4; x < 12; ++x) set(node, x, y, PartLabel::Torso);
+    for (int y = 8; y < 12; ++y)
+      for (int x = 0; x < 4; ++x) set(node, x, y, PartLabel::ForeArmL);
+  }
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 2; ++k) c.twins.push_back(static_cast<std::uint32_t>(i ^ 1));
+  for (int y = 0; y < 4; ++y)
+    for (int x = 6; x < 10; ++x) see(x, y, y == 0 || (y == 1 && x == 6) ? hair : skin);
+  for (int y = 4; y < 16; ++y)
+    for (int x = 4; x < 12; ++x) see(x, y, shirt);
+  for (int y = 8; y < 12; ++y)
+    for (int x = 0; x < 4; ++x) see(x, y, skin);
+  auto g = make_graph(c);
+  ASSERT_TRUE(g.ok()) << g.error();
+  const std::vector<std::uint8_t> heading{0, 128, 0, 128};
+  AppearanceOptions o;
+  o.weight = 0;
+  AppearanceModel m(*g, o, heading);
+  for (int frame = 0; frame < o.warmup; ++frame) m.learn(0, live);
+  ASSERT_TRUE(m.ready());
+  ASSERT_GE(m.stat(AppearanceClass::Hair).frames, 1);
+  m.prepare(live);
+  for (int node = 0; node < 4; ++node) ASSERT_EQ(m.penalty(node), m.penalty_scalar(node)) << node;
+  EXPECT_LT(m.penalty(0), m.penalty(2));  // the matching head beats no head
+  EXPECT_LT(m.penalty(2), m.penalty(1));  // no head is weaker evidence than a head facing away
+  EXPECT_EQ(m.penalty(2), m.penalty(3));
 }

@@ -135,7 +135,10 @@ Score AppearanceModel::finish(std::uint64_t terms, std::uint64_t facing) const n
   const std::int32_t head = static_cast<std::int32_t>(facing & 0xffffffffu), wrong = static_cast<std::int32_t>(facing >> 32);
   if (n == 0) return 0;
   const std::int64_t mean_q15 = static_cast<std::int64_t>(sum) * kScoreOne / (255 * n);
-  const std::int64_t facing_q15 = static_cast<std::int64_t>(wrong) * kScoreOne / std::max(head, kFacingSamples);
+  // Head samples the node lacks below the floor count absent_head wrong each (only with the cue live).
+  const std::int64_t missing = facing_ ? std::max(0, kFacingSamples - head) : 0;
+  const std::int64_t facing_q15 =
+      (static_cast<std::int64_t>(wrong) * kScoreOne + missing * opt_.absent_head) / std::max(head, kFacingSamples);
   return static_cast<Score>((mean_q15 * opt_.weight + facing_q15 * opt_.facing_weight) >> 15);
 }
 

@@ -52,6 +52,16 @@ struct AppearanceOptions {
   // 0.25: 95.2/96.9/100.9/101.0 (heading wrong 0.4 % in all four), 0.5: 98.3/98.5/102.2/103.3,
   // 1: 105.6/119.7/115.6/125.8.
   Score facing_weight = kScoreOne / 4;
+  // A node whose head labels give fewer than the facing cue's floor of 8 called head samples
+  // counts each sample it lacks below the floor as this much wrong (Q15; 0: absence costs
+  // nothing). Without it a node that shows no head at all (a bowed head hidden by the shoulders
+  // from behind) pays no facing cost, less than the right heading's face with a few wrong
+  // samples: held-out 02_05's facing-away runs (issue 9, heading5 note). Chosen on the tuning
+  // split (scripts/heldout-eval.sh --tuning, both people; path mm recorded/away/turn, all
+  // rows): 0: 109.3/101.9/120.8 (heading wrong 11.0/6.3/14.7 %), 0.5: 109.2/101.9/119.0
+  // (11.0/6.3/14.1 %), 1: 109.1/102.0/119.0 (11.0/6.3/14.1 %); c5's 06_14 turning round:
+  // 150.3 mm / 16.7 % wrong at 0, 117.2 / 0.0 % at 0.5.
+  Score absent_head = kScoreOne / 2;
 };
 
 class AppearanceModel {
