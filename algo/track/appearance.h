@@ -50,8 +50,11 @@ struct AppearanceOptions {
   // skin like the hands, hair is not). Tuning split (06_01, 06_10, 06_14; path mm, own colours /
   // other person as recorded, facing away, turning; issue 9 note): 0: 97.5/103.8/94.5/99.9,
   // 0.25: 95.2/96.9/100.9/101.0 (heading wrong 0.4 % in all four), 0.5: 98.3/98.5/102.2/103.3,
-  // 1: 105.6/119.7/115.6/125.8.
-  Score facing_weight = kScoreOne / 4;
+  // 1: 105.6/119.7/115.6/125.8. Re-chosen with absent_head 0.5 on the grown tuning split
+  // (scripts/heldout-eval.sh --tuning: 06_01, 06_06, 06_10, 06_11, 06_14, 01_01 as two people;
+  // path mm / heading wrong recorded, away, turn): 0.5: 107.0/9.8 %, 103.6/6.7 %, 119.6/14.1 %;
+  // 0.25: 109.2/11.0 %, 101.9/6.3 %, 119.0/14.1 %; 0.125: 101.4/7.7 %, 95.2/3.6 %, 110.4/10.5 %.
+  Score facing_weight = kScoreOne / 8;
   // A node whose head labels give fewer than the facing cue's floor of 8 called head samples
   // counts each sample it lacks below the floor as this much wrong (Q15; 0: absence costs
   // nothing). Without it a node that shows no head at all (a bowed head hidden by the shoulders
