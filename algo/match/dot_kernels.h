@@ -8,8 +8,8 @@
 //   dot_u16: sum a[i] * b[i] over uint16, each product in uint32, summed in uint64 (the coarse
 //            level: 4x4 block sums, at most 4080, but every kernel is exact for any uint16)
 //   dot_coarse: the same sum for values at most kCoarseMax (4080) only: int16 multiply-adds
-//            (SSE2/AVX2 pmaddwd, NEON vmlal) into 32-bit lanes, widened to 64 bits every 64
-//            steps (64 x 2 x 4080^2 < 2^31), so exact for any n
+//            (SSE2/AVX2 pmaddwd, NEON vmlal) into 32-bit lanes, widened to 64 bits every
+//            kCoarseSteps steps (64 x 2 x 4080^2 < 2^31, checked in matcher.cpp), so exact for any n
 //
 // Which kernels exist is decided here from the compiler's predefined macros, so that every
 // translation unit agrees:
@@ -51,6 +51,9 @@
 #endif
 
 namespace posegraph::kernels {
+
+// dot_coarse's vector steps between widenings of its 32-bit lanes (see above).
+inline constexpr int kCoarseSteps = 64;
 
 // The portable references are posegraph::dot_u8_scalar and dot_u16_scalar (matcher.h).
 

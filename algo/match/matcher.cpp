@@ -136,6 +136,8 @@ bool coarse_sums_in_range(const Graph& g) noexcept {
   for (std::size_t i = 0; i < n; ++i) top = std::max(top, c[i]);
   return top <= kCoarseMax;
 }
+// dot_coarse's x86 lanes (signed, two products a step) must not overflow between widenings.
+static_assert(std::int64_t{kernels::kCoarseSteps} * 2 * kCoarseMax * kCoarseMax < (std::int64_t{1} << 31));
 }  // namespace
 
 Matcher::Matcher(const Graph& g, const MatcherKernel& kernel)

@@ -69,14 +69,13 @@ std::uint64_t dot_u16_neon(const std::uint16_t* a, const std::uint16_t* b, int n
 
 // Coarse sums at most kCoarseMax (4080): widening multiply-accumulates into u32 lanes, the low
 // and the high halves into separate accumulators (two independent chains). Each lane gains at
-// most 4080^2 a step, so a block of 64 steps stays far below 2^32; after each block the lanes
+// most 4080^2 a step, so kCoarseSteps steps stay far below 2^32; after each block the lanes
 // are added pairwise into u64 lanes. The inner loop has one bound.
 std::uint64_t dot_coarse_neon(const std::uint16_t* a, const std::uint16_t* b, int n) noexcept {
-  constexpr int kSteps = 64;
   uint64x2_t acc64 = vdupq_n_u64(0);
   const int n8 = n & ~7;
   for (int i = 0; i < n8;) {
-    const int end = n8 - i > 8 * kSteps ? i + 8 * kSteps : n8;
+    const int end = n8 - i > 8 * kCoarseSteps ? i + 8 * kCoarseSteps : n8;
     uint32x4_t lo = vdupq_n_u32(0), hi = vdupq_n_u32(0);
     for (; i < end; i += 8) {
       const uint16x8_t va = vld1q_u16(a + i), vb = vld1q_u16(b + i);

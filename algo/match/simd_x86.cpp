@@ -90,13 +90,11 @@ std::uint64_t dot_u16_sse2(const std::uint16_t* a, const std::uint16_t* b, int n
 }
 
 // Coarse sums at most kCoarseMax (4080 < 2^15): pmaddwd's signed products are the unsigned ones
-// and each 32-bit lane gains at most 2 x 4080^2 a step, so a block of 64 steps stays below 2^31
+// and each 32-bit lane gains at most 2 x 4080^2 a step, so kCoarseSteps steps stay below 2^31
 // (two such lanes added still fit 32 unsigned bits); after each block the lanes are widened into
 // 64-bit sums (dot_kernels.h). The inner loop has one bound, so it compiles to a load, a
 // multiply-add, an add and the loop step.
 namespace {
-constexpr int kCoarseSteps = 64;
-
 inline __m128i widen_add_epi32(__m128i acc64, __m128i v) {
   const __m128i zero = _mm_setzero_si128();
   return _mm_add_epi64(acc64, _mm_add_epi64(_mm_unpacklo_epi32(v, zero), _mm_unpackhi_epi32(v, zero)));

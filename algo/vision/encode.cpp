@@ -84,6 +84,37 @@ void chessboard_scalar(const Image8& mask, const Rect& box, std::uint16_t* d) {
   }
 }
 
+// The scalar ends of the vector forms' rows (pixels from w & ~7 to w - 1), shared by the SSE2
+// and the NEON form; "no silhouette in reach" is kFarV (the SSE2 form's kFar16, NEON's kFar).
+template <int kFarV>
+struct RowEnds {
+  // min(r[x - 1], r[x], r[x + 1]) + 1 for one pixel, kFarV beyond the row's ends.
+  static int min3_plus1(const std::uint16_t* r, int x, int w) {
+    return std::min(std::min(x > 0 ? static_cast<int>(r[x - 1]) : kFarV, static_cast<int>(r[x])),
+                    x + 1 < w ? static_cast<int>(r[x + 1]) : kFarV) + 1;
+  }
+  // The forward scan of row r from x0 on (up: the row above, unused on the first row).
+  static void forward(const std::uint8_t* m, const std::uint16_t* up, std::uint16_t* r, int x0, int w, bool first,
+                      int prev) {
+    for (int x = x0; x < w; ++x) {
+      const int t = first ? kFarV : min3_plus1(up, x, w);
+      prev = m[x] ? 0 : std::min(std::min(t, prev + 1), kFarV);
+      r[x] = static_cast<std::uint16_t>(prev);
+    }
+  }
+  // The backward scan of row r from w - 1 down to x0 (dn: the row below, unused on the last
+  // row); returns pixel x0's distance, the carry into the vector part.
+  static int backward(const std::uint16_t* dn, std::uint16_t* r, int x0, int w, bool last) {
+    int next = kFarV;
+    for (int x = w - 1; x >= x0; --x) {
+      const int t = last ? r[x] : std::min(static_cast<int>(r[x]), min3_plus1(dn, x, w));
+      next = std::min(t, next + 1);
+      r[x] = static_cast<std::uint16_t>(next);
+    }
+    return next;
+  }
+};
+
 #if defined(__SSE2__)
 // The same transform eight pixels at a time. Within a row, the horizontal step
 // r[x] = min(T[x], r[x - 1] + 1) is the running minimum of T[x - k] + k: three shifted minimums
@@ -133,11 +164,6 @@ inline __m128i running_min(__m128i v, int carry, const ScanConstants& k) {
   return _mm_min_epi16(v, k.far);
 }
 
-// min(r[x - 1], r[x], r[x + 1]) + 1 for one pixel, kFar16 beyond the row's ends.
-inline int min3_plus1(const std::uint16_t* r, int x, int w) {
-  return std::min(std::min(x > 0 ? r[x - 1] : kFar16, static_cast<int>(r[x])), x + 1 < w ? r[x + 1] : kFar16) + 1;
-}
-
 void chessboard_sse2(const Image8& mask, const Rect& box, std::uint16_t* d) {
   const int w = box.width, h = box.height, w8 = w & ~7;
   const ScanConstants k;
@@ -155,23 +181,14 @@ void chessboard_sse2(const Image8& mask, const Rect& box, std::uint16_t* d) {
       store8(r + x, v);
       prev = _mm_extract_epi16(v, 7);
     }
-    for (int x = w8; x < w; ++x) {
-      const int t = y > 0 ? min3_plus1(up, x, w) : kFar16;
-      prev = m[x] ? 0 : std::min(std::min(t, prev + 1), static_cast<int>(kFar16));
-      r[x] = static_cast<std::uint16_t>(prev);
-    }
+    RowEnds<kFar16>::forward(m, up, r, w8, w, y == 0, prev);
   }
   // Backward: min(self, min(down-left, down, down-right) + 1), then the scan from the right.
   for (int y = h - 1; y >= 0; --y) {
     std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
     const std::uint16_t* dn = r + w;
     const bool last = y + 1 == h;
-    int next = kFar16;
-    for (int x = w - 1; x >= w8; --x) {
-      const int t = last ? r[x] : std::min(static_cast<int>(r[x]), min3_plus1(dn, x, w));
-      next = std::min(t, next + 1);
-      r[x] = static_cast<std::uint16_t>(next);
-    }
+    int next = RowEnds<kFar16>::backward(dn, r, w8, w, last);
     for (int x = w8 - 8; x >= 0; x -= 8) {
       const __m128i cur = load8(r + x);
       const __m128i v = running_min<false>(last ? cur : _mm_min_epi16(cur, min3_plus1(dn, x, w, k)), next, k);
@@ -217,12 +234,6 @@ inline uint16x8_t running_min(uint16x8_t v, int carry) {
   }
 }
 
-// min(r[x - 1], r[x], r[x + 1]) + 1 for one pixel, kFar beyond the row's ends (may be kFar + 1).
-inline int min3_plus1(const std::uint16_t* r, int x, int w) {
-  return std::min(std::min(x > 0 ? static_cast<int>(r[x - 1]) : kFar, static_cast<int>(r[x])),
-                  x + 1 < w ? static_cast<int>(r[x + 1]) : kFar) + 1;
-}
-
 void chessboard_neon(const Image8& mask, const Rect& box, std::uint16_t* d) {
   const int w = box.width, h = box.height, w8 = w & ~7;
   // Forward: T = 0 on the silhouette, else min(up-left, up, up-right) + 1; then the scan.
@@ -239,23 +250,14 @@ void chessboard_neon(const Image8& mask, const Rect& box, std::uint16_t* d) {
       vst1q_u16(r + x, v);
       prev = vgetq_lane_u16(v, 7);
     }
-    for (int x = w8; x < w; ++x) {
-      const int t = y > 0 ? min3_plus1(up, x, w) : kFar;
-      prev = m[x] ? 0 : std::min(std::min(t, prev + 1), kFar);
-      r[x] = static_cast<std::uint16_t>(prev);
-    }
+    RowEnds<kFar>::forward(m, up, r, w8, w, y == 0, prev);
   }
   // Backward: min(self, min(down-left, down, down-right) + 1), then the scan from the right.
   for (int y = h - 1; y >= 0; --y) {
     std::uint16_t* r = d + static_cast<std::size_t>(y) * w;
     const std::uint16_t* dn = r + w;
     const bool last = y + 1 == h;
-    int next = kFar;
-    for (int x = w - 1; x >= w8; --x) {
-      const int t = last ? r[x] : std::min(static_cast<int>(r[x]), min3_plus1(dn, x, w));
-      next = std::min(t, next + 1);
-      r[x] = static_cast<std::uint16_t>(next);
-    }
+    int next = RowEnds<kFar>::backward(dn, r, w8, w, last);
     for (int x = w8 - 8; x >= 0; x -= 8) {
       const uint16x8_t cur = vld1q_u16(r + x);
       const uint16x8_t v = running_min<false>(last ? cur : vminq_u16(cur, min3_plus1_8(dn, x, w)), next);
