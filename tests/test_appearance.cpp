@@ -55,7 +55,8 @@ std::vector<std::uint8_t> random_samples(int samples, double covered, std::mt199
 TEST(Appearance, PenaltyIsVectorisedWhereItCanBe) {
   // Otherwise the comparison below compares the scalar form with itself.
 #if defined(__SSE2__) && defined(__x86_64__)
-  EXPECT_STREQ(AppearanceModel::penalty_form(), "sse2");
+  __builtin_cpu_init();
+  EXPECT_STREQ(AppearanceModel::penalty_form(), __builtin_cpu_supports("ssse3") ? "ssse3" : "sse2");
 #elif defined(__aarch64__)
   EXPECT_STREQ(AppearanceModel::penalty_form(), "neon");
 #else
@@ -86,6 +87,13 @@ TEST(Appearance, PenaltyEqualsThePerSampleTables) {
           const Score p = m.penalty(node);
           ASSERT_EQ(p, m.penalty_scalar(node)) << size.width << "x" << size.height << " variant " << variant
                                                << " frame " << frame << " node " << node;
+#if defined(__SSE2__) && defined(__x86_64__)
+          // Both x86 forms, whichever penalty() uses.
+          ASSERT_EQ(m.penalty_sse2(node), p) << "sse2, node " << node;
+          if (__builtin_cpu_supports("ssse3")) {
+            ASSERT_EQ(m.penalty_ssse3(node), p) << "ssse3, node " << node;
+          }
+#endif
           nonzero += p != 0;
         }
         m.learn(frame % pg.graph.node_count(), colours);

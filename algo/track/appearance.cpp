@@ -8,6 +8,7 @@
 
 #if defined(__SSE2__) && defined(__x86_64__)
 #include <emmintrin.h>
+#include <tmmintrin.h>
 #elif defined(__aarch64__)
 #include <arm_neon.h>
 #endif
@@ -17,6 +18,13 @@ namespace {
 // The facing cue is the wrongly called head samples over at least this many: a node that shows
 // only one or two head samples gives that much less evidence, not a full-weight guess.
 constexpr int kFacingSamples = 8;
+
+#if defined(__SSE2__) && defined(__x86_64__)
+bool cpu_has_ssse3() noexcept {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("ssse3");
+}
+#endif
 }  // namespace
 
 AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, std::span<const std::uint8_t> heading)
@@ -40,6 +48,9 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, s
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
   opt_.tolerance = std::max(1, opt_.tolerance);
   opt_.head_weight = std::max(0, opt_.head_weight);
+#if defined(__SSE2__) && defined(__x86_64__)
+  ssse3_ = cpu_has_ssse3();
+#endif
   reset();
 }
 
@@ -160,36 +171,82 @@ static_assert(every_label_has_a_class(), "penalty() counts the labels 1 to kPart
 #endif
 
 #if defined(__SSE2__) && defined(__x86_64__)
-// 16 samples at a time: each label's compare picks its class's cost into a head or a body
-// vector (summed by psadbw), and the label masks count the covered, head, called-head and
-// wrongly called samples (byte counters, folded into 64-bit sums every 128 blocks). The same
-// integers as penalty_scalar(): the same sums, then finish().
-const char* AppearanceModel::penalty_form() noexcept { return "sse2"; }
+// 16 samples at a time, in two forms that differ only in how each sample's class and cost are
+// found: SSE2 compares the labels with each label value; SSSE3 (chosen at run time where the CPU
+// has it) looks the class up with one pshufb and compares with the seven classes. Both pick the
+// class's cost into a head or a body vector (summed by psadbw), and the label masks count the
+// covered, head, called-head and wrongly called samples (byte counters, folded into 64-bit sums
+// every 128 blocks). The same integers as penalty_scalar(): the same sums, then finish().
+namespace {
+// Block blk's 16 labels, one a byte (the even sample in the low half of the node's byte).
+inline __m128i block_labels(const std::uint8_t* parts, int blk, int bytes) noexcept {
+  __m128i p;
+  if (8 * blk + 8 <= bytes) {
+    p = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(parts + 8 * blk));
+  } else {  // the node's last bytes: no reading past them
+    alignas(16) std::uint8_t tail[16] = {};
+    std::copy(parts + 8 * blk, parts + bytes, tail);
+    p = _mm_load_si128(reinterpret_cast<const __m128i*>(tail));
+  }
+  const __m128i nib = _mm_set1_epi8(0x0f);
+  return _mm_unpacklo_epi8(_mm_and_si128(p, nib), _mm_and_si128(_mm_srli_epi16(p, 4), nib));
+}
 
-Score AppearanceModel::penalty(int node) const noexcept {
+inline std::uint64_t total_epi64(__m128i v) noexcept {
+  return static_cast<std::uint64_t>(_mm_cvtsi128_si64(v)) +
+         static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(v, v)));
+}
+
+// What the blocks add up, given each block's classed samples (any), face and hair masks and the
+// costs picked for head and body samples.
+struct BlockSums {
+  __m128i zero = _mm_setzero_si128();
+  __m128i body = zero, headc = zero;                            // psadbw sums of the costs
+  __m128i n8 = zero, h8 = zero, called8 = zero, wrong8 = zero;  // byte counters
+  std::uint64_t n_all = 0, n_head = 0, called = 0, wrong = 0;
+
+  void fold(__m128i& c8, std::uint64_t& sum) noexcept {
+    sum += total_epi64(_mm_sad_epu8(c8, zero));
+    c8 = zero;
+  }
+  // masks: the model's block_masks_ at this block (covered, called hair, called skin, pad apart).
+  void add(int blk, int blocks, const std::uint8_t* masks, std::size_t pad, bool facing, __m128i any, __m128i face,
+           __m128i hair, __m128i sel_body, __m128i sel_head) noexcept {
+    body = _mm_add_epi64(body, _mm_sad_epu8(sel_body, zero));
+    headc = _mm_add_epi64(headc, _mm_sad_epu8(sel_head, zero));
+    const __m128i covered = _mm_loadu_si128(reinterpret_cast<const __m128i*>(masks));
+    const __m128i head = _mm_or_si128(face, hair);
+    n8 = _mm_sub_epi8(n8, _mm_and_si128(any, covered));
+    h8 = _mm_sub_epi8(h8, _mm_and_si128(head, covered));
+    if (facing) {
+      const __m128i ch = _mm_loadu_si128(reinterpret_cast<const __m128i*>(masks + pad));
+      const __m128i cs = _mm_loadu_si128(reinterpret_cast<const __m128i*>(masks + 2 * pad));
+      called8 = _mm_sub_epi8(called8, _mm_and_si128(head, _mm_or_si128(ch, cs)));
+      wrong8 = _mm_sub_epi8(wrong8, _mm_or_si128(_mm_and_si128(face, ch), _mm_and_si128(hair, cs)));
+    }
+    if ((blk & 127) == 127 || blk + 1 == blocks) {
+      fold(n8, n_all), fold(h8, n_head), fold(called8, called), fold(wrong8, wrong);
+    }
+  }
+};
+}  // namespace
+
+const char* AppearanceModel::penalty_form() noexcept {
+  static const bool ssse3 = cpu_has_ssse3();
+  return ssse3 ? "ssse3" : "sse2";
+}
+
+Score AppearanceModel::penalty(int node) const noexcept { return ssse3_ ? penalty_ssse3(node) : penalty_sse2(node); }
+
+Score AppearanceModel::penalty_sse2(int node) const noexcept {
   const std::uint8_t* parts = g_.parts(node);
   if (!parts) return 0;
   const std::size_t pad = static_cast<std::size_t>(padded_);
   const int blocks = padded_ / 16, bytes = g_.parts_stride();
-  const __m128i nib = _mm_set1_epi8(0x0f), zero = _mm_setzero_si128();
-  __m128i body = zero, headc = zero;                              // psadbw sums of the costs
-  __m128i n8 = zero, h8 = zero, called8 = zero, wrong8 = zero;    // byte counters
-  std::uint64_t n_all = 0, n_head = 0, called = 0, wrong = 0;
-  auto fold = [&](__m128i& c8, std::uint64_t& total) {
-    const __m128i t = _mm_sad_epu8(c8, zero);
-    total += static_cast<std::uint64_t>(_mm_cvtsi128_si64(t)) + static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(t, t)));
-    c8 = zero;
-  };
+  const __m128i zero = _mm_setzero_si128();
+  BlockSums sums;
   for (int blk = 0; blk < blocks; ++blk) {
-    __m128i p;
-    if (8 * blk + 8 <= bytes) {
-      p = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(parts + 8 * blk));
-    } else {  // the node's last bytes: no reading past them
-      alignas(16) std::uint8_t tail[16] = {};
-      std::copy(parts + 8 * blk, parts + bytes, tail);
-      p = _mm_load_si128(reinterpret_cast<const __m128i*>(tail));
-    }
-    const __m128i labels = _mm_unpacklo_epi8(_mm_and_si128(p, nib), _mm_and_si128(_mm_srli_epi16(p, 4), nib));
+    const __m128i labels = block_labels(parts, blk, bytes);
     const std::size_t at = static_cast<std::size_t>(16 * blk);
     // Labels with a class: 1 to kPartLabelCount - 1.
     const __m128i any = _mm_andnot_si128(_mm_cmpeq_epi8(labels, zero),
@@ -210,26 +267,45 @@ Score AppearanceModel::penalty(int node) const noexcept {
       };
       (one(std::integral_constant<int, static_cast<int>(L)>{}), ...);
     }(std::make_index_sequence<kPartLabelCount>{});
-    body = _mm_add_epi64(body, _mm_sad_epu8(sel_body, zero));
-    headc = _mm_add_epi64(headc, _mm_sad_epu8(sel_head, zero));
-    const __m128i covered = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block_masks_.data() + at));
-    const __m128i head = _mm_or_si128(face, hair);
-    n8 = _mm_sub_epi8(n8, _mm_and_si128(any, covered));
-    h8 = _mm_sub_epi8(h8, _mm_and_si128(head, covered));
-    if (facing_) {
-      const __m128i ch = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block_masks_.data() + pad + at));
-      const __m128i cs = _mm_loadu_si128(reinterpret_cast<const __m128i*>(block_masks_.data() + 2 * pad + at));
-      called8 = _mm_sub_epi8(called8, _mm_and_si128(head, _mm_or_si128(ch, cs)));
-      wrong8 = _mm_sub_epi8(wrong8, _mm_or_si128(_mm_and_si128(face, ch), _mm_and_si128(hair, cs)));
-    }
-    if ((blk & 127) == 127 || blk + 1 == blocks) {
-      fold(n8, n_all), fold(h8, n_head), fold(called8, called), fold(wrong8, wrong);
-    }
+    sums.add(blk, blocks, block_masks_.data() + at, pad, facing_, any, face, hair, sel_body, sel_head);
   }
-  auto total = [](__m128i v) {
-    return static_cast<std::uint64_t>(_mm_cvtsi128_si64(v)) + static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_unpackhi_epi64(v, v)));
-  };
-  return finish_counts(total(body), total(headc), n_all, n_head, called, wrong);
+  return finish_counts(total_epi64(sums.body), total_epi64(sums.headc), sums.n_all, sums.n_head, sums.called,
+                       sums.wrong);
+}
+
+__attribute__((target("ssse3"))) Score AppearanceModel::penalty_ssse3(int node) const noexcept {
+  const std::uint8_t* parts = g_.parts(node);
+  if (!parts) return 0;
+  const std::size_t pad = static_cast<std::size_t>(padded_);
+  const int blocks = padded_ / 16, bytes = g_.parts_stride();
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i lut = _mm_loadu_si128(reinterpret_cast<const __m128i*>(class_lut_.data()));
+  BlockSums sums;
+  for (int blk = 0; blk < blocks; ++blk) {
+    // Labels are 0..15, so pshufb's index is the label itself.
+    const __m128i cls = _mm_shuffle_epi8(lut, block_labels(parts, blk, bytes));
+    const std::size_t at = static_cast<std::size_t>(16 * blk);
+    __m128i sel_body = zero, sel_head = zero, face = zero, hair = zero;
+    [&]<std::size_t... C>(std::index_sequence<C...>) {
+      auto one = [&]<int c>(std::integral_constant<int, c>) {
+        if constexpr (c != 0) {
+          const __m128i eq = _mm_cmpeq_epi8(cls, _mm_set1_epi8(static_cast<char>(c)));
+          const __m128i cost = _mm_and_si128(eq, _mm_loadu_si128(reinterpret_cast<const __m128i*>(
+                                                      block_cost_.data() + static_cast<std::size_t>(c) * pad + at)));
+          constexpr auto k = static_cast<AppearanceClass>(c);
+          if constexpr (k == AppearanceClass::Face) face = eq;
+          if constexpr (k == AppearanceClass::Hair) hair = eq;
+          if constexpr (k == AppearanceClass::Face || k == AppearanceClass::Hair) sel_head = _mm_or_si128(sel_head, cost);
+          else sel_body = _mm_or_si128(sel_body, cost);
+        }
+      };
+      (one(std::integral_constant<int, static_cast<int>(C)>{}), ...);
+    }(std::make_index_sequence<kAppearanceClassCount>{});
+    const __m128i any = _mm_xor_si128(_mm_cmpeq_epi8(cls, zero), _mm_set1_epi8(-1));
+    sums.add(blk, blocks, block_masks_.data() + at, pad, facing_, any, face, hair, sel_body, sel_head);
+  }
+  return finish_counts(total_epi64(sums.body), total_epi64(sums.headc), sums.n_all, sums.n_head, sums.called,
+                       sums.wrong);
 }
 #elif defined(__aarch64__)
 // NEON, 16 samples at a time: one table look-up gives each label's class, two more (over the

@@ -72,8 +72,15 @@ class AppearanceModel {
   // The same from the per-sample tables, one sample at a time (the form without SSE2 or NEON;
   // tests check that the two agree).
   Score penalty_scalar(int node) const noexcept;
-  // Which form penalty() is in this build: "sse2" (x86-64), "neon" (aarch64) or "scalar".
+  // Which form penalty() uses: "ssse3" or "sse2" (x86-64, by what the CPU has), "neon"
+  // (aarch64) or "scalar".
   static const char* penalty_form() noexcept;
+#if defined(__SSE2__) && defined(__x86_64__)
+  // Both x86 forms, so that tests compare each with penalty_scalar() whichever penalty() uses;
+  // penalty_ssse3() only where the CPU has SSSE3.
+  Score penalty_sse2(int node) const noexcept;
+  Score penalty_ssse3(int node) const noexcept;
+#endif
   // Learns from a confidently matched frame committed to `node`.
   void learn(int node, std::span<const std::uint8_t> samples) noexcept;
 
@@ -103,12 +110,15 @@ class AppearanceModel {
   int valid_count_ = 0;
   std::vector<std::uint64_t> cost_table_;
   std::vector<std::uint64_t> facing_table_;
-  // penalty()'s vector forms (SSE2, NEON), over the samples padded to a multiple of 16: per class the
+  // penalty()'s vector forms (SSE2/SSSE3, NEON), over the samples padded to a multiple of 16: per class the
   // prepared cost of each covered sample (0 elsewhere); 0xff masks of the covered samples, of
   // those called hair and of those called skin.
   int padded_ = 0;
   std::vector<std::uint8_t> block_cost_;   // classes x padded_
   std::vector<std::uint8_t> block_masks_;  // 3 x padded_
+#if defined(__SSE2__) && defined(__x86_64__)
+  bool ssse3_ = false;  // penalty() uses penalty_ssse3()
+#endif
   Score finish(std::uint64_t terms, std::uint64_t facing) const noexcept;
   // penalty()'s vector forms: cost sums and sample counts (body and head apart) to finish().
   Score finish_counts(std::uint64_t body, std::uint64_t head, std::uint64_t n_all, std::uint64_t n_head,
