@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 #include <vector>
 
 #include "algo/offline/render.h"
@@ -499,4 +501,53 @@ TEST_F(SegmentTest, ReusedSilhouetteEqualsAFreshOne) {
     EXPECT_FALSE(a.segment(small.view_bgr(), reused));
     EXPECT_EQ(count(reused.mask), 0);
   }
+}
+
+TEST(Segment, KeyClassesAreVectorisedWhereTheyCanBe) {
+  // Otherwise the comparison below compares the scalar form with itself.
+#if defined(__SSE2__)
+  EXPECT_STREQ(key_classes_form(), "sse2");
+#else
+  EXPECT_STREQ(key_classes_form(), "scalar");
+#endif
+}
+
+TEST(Segment, KeyClassesEqualTheScalarForm) {
+  // Every (Y, U, V) under key constants as estimate_screen() makes them (green, blue, dim and
+  // bright screens, the default and extreme thresholds), and odd lengths for the tails.
+  std::vector<std::uint8_t> y(1 << 16), u(1 << 16), v(1 << 16), a(1 << 16), b(1 << 16);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  long counts[3] = {};
+  for (int set = 0; set < 6; ++set) {
+    const double hue = set == 1 ? 2.0 : 3.9 + 0.3 * unit(rng);  // blue-ish or green-ish screen direction
+    const double sat = set == 2 ? 0.13 : set == 3 ? 3.5 : 0.3 + unit(rng);
+    const double bg = set == 4 ? 1.0 : 0.55, fg = set == 4 ? 0.9 : 0.30, tn = set == 5 ? 0.0 : 4 * (1 + 6 * unit(rng));
+    const double t = std::tan((set == 5 ? 80.0 : 30.0) * 3.14159265358979 / 180);
+    KeyConsts k{static_cast<std::int32_t>(std::lround(256 * std::cos(hue))),
+                static_cast<std::int32_t>(std::lround(256 * std::sin(hue))),
+                static_cast<std::int32_t>(std::lround(bg * sat * 256)),
+                static_cast<std::int32_t>(std::lround(fg * sat * 256)),
+                static_cast<std::int32_t>(std::lround(t * 256)),
+                static_cast<std::int32_t>(std::lround(std::min(2 * t, 20.0) * 256)),
+                static_cast<std::int32_t>(std::lround((3 + 20 * unit(rng)) * 256)),
+                set == 3 ? 255 : 150 + static_cast<int>(100 * unit(rng)),
+                set == 3 ? 300 : 200 + static_cast<int>(100 * unit(rng)),
+                set == 5 ? 0 : static_cast<std::int32_t>(std::lround(sat * 256)),
+                static_cast<std::int32_t>(std::lround(tn * 256))};
+    for (int yy = 0; yy < 256; ++yy) {
+      for (int i = 0; i < 1 << 16; ++i)
+        y[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(yy), u[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i >> 8),
+        v[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i);
+      const int n = (1 << 16) - (yy % 17);  // tails of 0..16 samples
+      key_classes(k, y.data(), u.data(), v.data(), n, a.data());
+      key_classes_scalar(k, y.data(), u.data(), v.data(), n, b.data());
+      for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(a[static_cast<std::size_t>(i)], b[static_cast<std::size_t>(i)])
+            << "set " << set << " Y " << yy << " U " << (i >> 8) << " V " << (i & 255);
+        ++counts[b[static_cast<std::size_t>(i)]];
+      }
+    }
+  }
+  for (long c : counts) EXPECT_GT(c, 100000);  // every class is compared
 }

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "algo/vision/plate.h"
 
@@ -133,12 +136,11 @@ void yuv_blocks(const std::uint8_t* l0, const std::uint8_t* l1, const std::uint8
   }
 }
 
-// Segmenter::key_class() of n samples, branch-free (vectorises).
-struct KeyConsts {
-  std::int32_t ku, kv, tb, tf, t1, t2, ma, yu, yp, ts, tn;
-};
-void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t* ru, const std::uint8_t* rv, int n,
-                 std::uint8_t* o) noexcept {
+}  // namespace
+
+// Segmenter::key_class() of n samples, branch-free.
+void key_classes_scalar(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t* ru, const std::uint8_t* rv,
+                        int n, std::uint8_t* o) noexcept {
   const std::int32_t ku = k.ku, kv = k.kv, tb = k.tb, tf = k.tf, t1 = k.t1, t2 = k.t2, ma = k.ma, yu = k.yu, yp = k.yp;
   const std::int32_t ts = k.ts, tn = k.tn;
   for (int i = 0; i < n; ++i) {
@@ -154,7 +156,90 @@ void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t*
   }
 }
 
+#if defined(__SSE2__)
+namespace {
+// Low 32 bits of the lane products a * b (SSE2 has no 32-bit multiply): exact where the scalar
+// product fits in 32 bits, which the key's terms do.
+inline __m128i mul32(__m128i a, __m128i b) {
+  const __m128i even = _mm_mul_epu32(a, b);
+  const __m128i odd = _mm_mul_epu32(_mm_srli_epi64(a, 32), _mm_srli_epi64(b, 32));
+  return _mm_unpacklo_epi32(_mm_shuffle_epi32(even, _MM_SHUFFLE(0, 0, 2, 0)), _mm_shuffle_epi32(odd, _MM_SHUFFLE(0, 0, 2, 0)));
+}
+bool fits16(std::int32_t v) { return v >= -32768 && v <= 32767; }
 }  // namespace
+
+// Sixteen samples per step: chroma terms by pmaddwd on (u, v) pairs, the luma products by
+// pmaddwd on (yb, 0) pairs (constants of 16 bits; others take the scalar form), the chroma
+// products by mul32. The same integers as key_classes_scalar().
+void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t* ru, const std::uint8_t* rv, int n,
+                 std::uint8_t* o) noexcept {
+  if (!fits16(k.ku) || !fits16(-k.ku) || !fits16(k.kv) || !fits16(k.tf) || !fits16(k.tb) || !fits16(k.ts) || !fits16(k.yu) ||
+      !fits16(k.yp))
+    return key_classes_scalar(k, ry, ru, rv, n, o);
+  const __m128i zero = _mm_setzero_si128(), c128 = _mm_set1_epi16(128), c16 = _mm_set1_epi16(16),
+                c12 = _mm_set1_epi16(12), one = _mm_set1_epi32(1);
+  const __m128i kal = _mm_set1_epi32(static_cast<std::int32_t>((static_cast<std::uint32_t>(k.kv) << 16) | (k.ku & 0xffff)));
+  const __m128i kpr = _mm_set1_epi32(static_cast<std::int32_t>((static_cast<std::uint32_t>(-k.ku) << 16) | (k.kv & 0xffff)));
+  const __m128i tf = _mm_set1_epi32(k.tf & 0xffff), tb = _mm_set1_epi32(k.tb & 0xffff), ts = _mm_set1_epi32(k.ts & 0xffff);
+  const __m128i t1 = _mm_set1_epi32(k.t1), t2 = _mm_set1_epi32(k.t2), ma = _mm_set1_epi32(k.ma), tn = _mm_set1_epi32(k.tn);
+  const __m128i c6 = _mm_set1_epi32(6 << 16), c3 = _mm_set1_epi32(3 << 16);
+  const __m128i yu = _mm_set1_epi16(static_cast<std::int16_t>(k.yu)), yp = _mm_set1_epi16(static_cast<std::int16_t>(k.yp));
+  // Sixteen at a time; a tail (short spans are common: the cells around the person's edge) goes
+  // through a zero-padded copy.
+  std::uint8_t ty[16] = {}, tu[16] = {}, tv[16] = {}, to[16];
+  for (int i = 0; i < n; i += 16) {
+    const bool part = n - i < 16;
+    if (part) {
+      std::memcpy(ty, ry + i, n - i), std::memcpy(tu, ru + i, n - i), std::memcpy(tv, rv + i, n - i);
+    }
+    const __m128i y8 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(part ? ty : ry + i));
+    const __m128i u8 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(part ? tu : ru + i));
+    const __m128i v8 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(part ? tv : rv + i));
+    __m128i cls16[2];
+    for (int h = 0; h < 2; ++h) {
+      const __m128i y = h ? _mm_unpackhi_epi8(y8, zero) : _mm_unpacklo_epi8(y8, zero);
+      const __m128i cu = _mm_sub_epi16(h ? _mm_unpackhi_epi8(u8, zero) : _mm_unpacklo_epi8(u8, zero), c128);
+      const __m128i cv = _mm_sub_epi16(h ? _mm_unpackhi_epi8(v8, zero) : _mm_unpacklo_epi8(v8, zero), c128);
+      const __m128i yb = _mm_max_epi16(_mm_sub_epi16(y, c16), c12);
+      // 16-bit masks of the luma tests, widened below.
+      const __m128i yhi_p = _mm_cmpgt_epi16(y, yp), yhi_u = _mm_cmpgt_epi16(y, yu);
+      __m128i cls32[2];
+      for (int q = 0; q < 2; ++q) {
+        const __m128i uv = q ? _mm_unpackhi_epi16(cu, cv) : _mm_unpacklo_epi16(cu, cv);
+        const __m128i yb32 = q ? _mm_unpackhi_epi16(yb, zero) : _mm_unpacklo_epi16(yb, zero);
+        const __m128i mp = q ? _mm_unpackhi_epi16(yhi_p, yhi_p) : _mm_unpacklo_epi16(yhi_p, yhi_p);
+        const __m128i mu = q ? _mm_unpackhi_epi16(yhi_u, yhi_u) : _mm_unpacklo_epi16(yhi_u, yhi_u);
+        const __m128i along = _mm_madd_epi16(uv, kal);
+        const __m128i pr = _mm_madd_epi16(uv, kpr);
+        const __m128i sg = _mm_srai_epi32(pr, 31);
+        const __m128i perp256 = _mm_slli_epi32(_mm_sub_epi32(_mm_xor_si128(pr, sg), sg), 8);
+        const __m128i person = _mm_or_si128(
+            _mm_or_si128(_mm_cmplt_epi32(along, _mm_madd_epi16(yb32, tf)),
+                         _mm_cmpgt_epi32(perp256, _mm_add_epi32(mul32(t2, along), c6))),
+            mp);
+        const __m128i not_screen = _mm_or_si128(
+            _mm_or_si128(_mm_or_si128(_mm_cmplt_epi32(along, _mm_madd_epi16(yb32, tb)),
+                                      _mm_cmplt_epi32(along, _mm_sub_epi32(_mm_madd_epi16(yb32, ts), tn))),
+                         _mm_or_si128(_mm_cmplt_epi32(along, ma),
+                                      _mm_cmpgt_epi32(perp256, _mm_add_epi32(mul32(t1, along), c3)))),
+            mu);
+        // 1 + person - (screen & !person), with masks of -1: 1 - P + (S & ~P) = 1 - P - (~N & ~P)
+        cls32[q] = _mm_add_epi32(_mm_sub_epi32(one, person), _mm_andnot_si128(_mm_or_si128(not_screen, person), _mm_set1_epi32(-1)));
+      }
+      cls16[h] = _mm_packs_epi32(cls32[0], cls32[1]);
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(part ? to : o + i), _mm_packus_epi16(cls16[0], cls16[1]));
+    if (part) std::memcpy(o + i, to, n - i);
+  }
+}
+const char* key_classes_form() noexcept { return "sse2"; }
+#else
+void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t* ru, const std::uint8_t* rv, int n,
+                 std::uint8_t* o) noexcept {
+  key_classes_scalar(k, ry, ru, rv, n, o);
+}
+const char* key_classes_form() noexcept { return "scalar"; }
+#endif
 
 const char* segment_status_name(SegmentStatus s) {
   switch (s) {

@@ -233,6 +233,18 @@ class Segmenter {
   Rect hint_, last_box_;
 };
 
+// The chroma key's per-frame constants (Segmenter's fixed-point thresholds) and its class of n
+// samples (0 sure background, 1 uncertain, 2 sure person): key_classes() is SSE2 where the build
+// has it (key_classes_form() says which), the same integers as key_classes_scalar(). For tests.
+struct KeyConsts {
+  std::int32_t ku, kv, tb, tf, t1, t2, ma, yu, yp, ts, tn;
+};
+void key_classes(const KeyConsts& k, const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int n,
+                 std::uint8_t* out) noexcept;
+void key_classes_scalar(const KeyConsts& k, const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int n,
+                        std::uint8_t* out) noexcept;
+const char* key_classes_form() noexcept;
+
 // Bounding box of the non-zero pixels of a mask (empty if none).
 Rect mask_bounds(const Image8& mask);
 // Intersection over union of the non-zero pixels of two same-sized masks (1 when both empty).
