@@ -1258,9 +1258,7 @@ std::int32_t Segmenter::holes(std::int32_t nk, const Box& box, int /*max_hole*/)
 // The chroma terms depend on the planes only, so each block's are made once per frame (terms_)
 // although up to nine edge blocks read them.
 void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
-  nb.bx = bx, nb.by = by, nb.n = 0;
-  nb.bi = plane_index(bx, by);
-  nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
+  nb.n = 0;
   const std::uint64_t stamp = static_cast<std::uint64_t>(stamp_) << 32;
   auto put = [&](int i, int nx, int ny) {
     const std::size_t j = plane_index(nx, ny);
@@ -1291,7 +1289,6 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
         put(nb.n++, nx, ny);
       }
   }
-  nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
 }
 
 // The mixture's ends for block nb (Neighbours::mix). The screen's end is the nearest
@@ -1358,7 +1355,7 @@ bool Segmenter::mixed_block(int bx, int by) const noexcept {
 
 // Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
 // block's chroma (YUV), against the key and the plate.
-int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept {
+int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noexcept {
   const std::size_t bi = nb.bi, bo = nb.bo;
   int yy, uu, vv;
   if (f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24) {
@@ -1383,6 +1380,7 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) con
       // such as JPEG): the pixel takes the chroma of the block around it (its own or a
       // neighbour) whose mean luma is nearest its own, so the full-resolution luma edge
       // places the boundary (right for chroma averaged over the block, as ISPs make it).
+      if (nb.n < 0) neighbours(nb.bx, nb.by, nb);  // on first use in the block
       int best = 1 << 30, bn = -1;
       for (int i = 0; i < nb.n; ++i) {
         const int d = std::abs(nb.y[i] - yy) + (std::abs(nb.x2[i] - x) + std::abs(nb.y2[i] - y)) / 2;
@@ -1462,6 +1460,10 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
   const std::uint8_t* cls = tmp_.data();  // the blocks' classes (classify_blocks())
   const int w = w_, h = h_;
   int area = 0, px0 = w, px1 = -1, py0 = h, py1 = -1;
+  const bool fill8 = !opt_.mix_person && !have_ignore_;
+  auto kept8 = [](const std::uint8_t* q) {  // q[-1 .. 8] all kept (non-zero)
+    return has_no_zero(load8(q - 1)) && has_no_zero(load8(q)) && has_no_zero(load8(q + 1));
+  };
   Neighbours nb;
   for (int by = by0; by <= by1; ++by) {
     const std::uint8_t* r0 = km + static_cast<std::size_t>(by) * s;  // row above (padded)
@@ -1473,6 +1475,18 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       // Eight blocks at once where none of them nor a neighbour is kept (columns c - 1 .. c + 8).
       if (bx + 7 <= bx1 && (load8(r0 + c - 1) | load8(r0 + c + 1) | load8(r1 + c - 1) | load8(r1 + c + 1) |
                             load8(r2 + c - 1) | load8(r2 + c + 1)) == 0) {
+        bx += 7;
+        continue;
+      }
+      // Eight inner blocks at once (what the per-block test below fills unseen): kept, with all their
+      // neighbours kept, and sure person.
+      if (fill8 && bx + 7 <= bx1 && 2 * bx + 16 <= w && y0 + 1 < h &&
+          load8(cls + static_cast<std::size_t>(by + 1) * s + 1 + bx) == 2 * kOnes &&
+          kept8(r0 + c) && kept8(r1 + c) && kept8(r2 + c)) {
+        std::memset(m + static_cast<std::size_t>(y0) * w + 2 * bx, 255, 16);
+        std::memset(m + static_cast<std::size_t>(y0 + 1) * w + 2 * bx, 255, 16);
+        area += 32;
+        px0 = std::min(px0, 2 * bx), px1 = std::max(px1, 2 * bx + 15), py0 = std::min(py0, y0), py1 = std::max(py1, y0 + 1);
         bx += 7;
         continue;
       }
@@ -1490,7 +1504,10 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       const bool inner = self && n == 8 && (cb == 2 || (cb == 0 && self == 2)) && !(cb == 2 && opt_.mix_person && mixed_block(bx, by));
       if (self == 1 && cb == 0) km[static_cast<std::size_t>(by + 1) * s + c] = 3;  // for connected()'s hole fill
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
-      if (!inner) neighbours(bx, by, nb);
+      if (!inner) {  // neighbours() on the first pixel that needs them (BGR: an uncertain one)
+        nb.bx = bx, nb.by = by, nb.n = -1, nb.bi = plane_index(bx, by), nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
+        nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
+      }
       bool any = false;
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x) {

@@ -154,7 +154,7 @@ class Segmenter {
   std::int32_t keep(std::int32_t nr, std::int32_t best, Box& box) noexcept;
   std::int32_t holes(std::int32_t nk, const Box& box, int max_hole) noexcept;
   struct Neighbours {
-    int bx, by, n;
+    int bx, by, n;  // n < 0: the entries are not made yet (neighbours() makes them)
     std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
     std::size_t j[9];
     int y[9], x2[9], y2[9];  // mean luma, 2 x block column and row
@@ -173,7 +173,7 @@ class Segmenter {
   bool mixed_block(int bx, int by) const noexcept;
   void neighbours(int bx, int by, Neighbours& nb) noexcept;
   void mix_ends(Neighbours& nb) const noexcept;
-  int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept;
+  int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noexcept;
   int key_class(int y, int u, int v) const noexcept;
   bool key_leans_screen(int y, int u, int v) const noexcept;
   int plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept;
