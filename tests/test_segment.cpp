@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "algo/offline/render.h"
+#include "algo/offline/scene.h"
 #include "test_body.h"
 
 using namespace posegraph;
@@ -550,4 +551,45 @@ TEST(Segment, KeyClassesEqualTheScalarForm) {
     }
   }
   for (long c : counts) EXPECT_GT(c, 100000);  // every class is compared
+}
+
+TEST(Segment, ThinLimbsSurviveTheCoarseSample) {
+  // A torso with 3-pixel fingers (vertical) and forearms (horizontal), one at every phase of the
+  // 4-pixel cells whose one sample block decides a whole cell when it and its neighbours agree:
+  // a limb between the samples must still be found (by the cells it mixes) and kept. Swallowed,
+  // a limb keeps none of its pixels.
+  Image8 mask(640, 480, 1, 0), frame;
+  for (int y = 150; y < 400; ++y)
+    for (int x = 250; x < 390; ++x) mask.row(y)[x] = 255;
+  std::vector<Rect> limbs;
+  for (int k = 0; k < 4; ++k) {
+    limbs.push_back(Rect{264 + 31 * k, 90, 3, 60});       // x phases 0, 3, 2, 1
+    limbs.push_back(Rect{390, 170 + 25 * k, 80, 3});      // y phases 2, 3, 0, 1
+  }
+  for (const Rect& r : limbs)
+    for (int y = r.y; y < r.y + r.height; ++y)
+      for (int x = r.x; x < r.x + r.width; ++x) mask.row(y)[x] = 255;
+  GreenScreenOptions g;
+  g.gradient = 0.5;
+  g.noise_sigma = 6;
+  compose_green_screen(mask, nullptr, g, frame);
+  // NV12 with each block's chroma averaged, as ISPs make it (bgr_to_nv12; OpenCV's I420 takes the
+  // top-left pixel's, which leaves a limb at an odd phase one block of chroma wide, and the 3x3
+  // majority removes it: see docs/segmentation.md).
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  for (int form = 0; form < 2; ++form) {
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    for (int pass = 0; pass < 2; ++pass) {  // the whole frame, then the region around the last person
+      ASSERT_TRUE(seg.segment(form ? nv.view() : frame.view_bgr(), sil)) << form;
+      for (const Rect& r : limbs) {
+        int kept = 0;
+        for (int y = r.y; y < r.y + r.height; ++y)
+          for (int x = r.x; x < r.x + r.width; ++x) kept += sil.mask.row(y)[x] != 0;
+        EXPECT_GE(kept * 10, r.width * r.height * 8)
+            << (form ? "NV12" : "BGR") << " pass " << pass << " limb at " << r.x << ", " << r.y << ": " << kept;
+      }
+    }
+  }
 }
