@@ -575,7 +575,7 @@ TEST(Segment, ThinLimbsSurviveTheCoarseSample) {
   compose_green_screen(mask, nullptr, g, frame);
   // NV12 with each block's chroma averaged, as ISPs make it (bgr_to_nv12; OpenCV's I420 takes the
   // top-left pixel's, which leaves a limb at an odd phase one block of chroma wide, and the 3x3
-  // majority removes it: see docs/segmentation.md).
+  // majority removes it).
   Nv12Image nv;
   bgr_to_nv12(frame, nv);
   for (int form = 0; form < 2; ++form) {
