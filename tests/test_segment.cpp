@@ -4,15 +4,18 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 #include <vector>
 
 #include "algo/offline/render.h"
+#include "algo/offline/scene.h"
 #include "test_body.h"
 
 using namespace posegraph;
@@ -498,5 +501,95 @@ TEST_F(SegmentTest, ReusedSilhouetteEqualsAFreshOne) {
     const Image8 small(320, 240, 3, 0);
     EXPECT_FALSE(a.segment(small.view_bgr(), reused));
     EXPECT_EQ(count(reused.mask), 0);
+  }
+}
+
+TEST(Segment, KeyClassesAreVectorisedWhereTheyCanBe) {
+  // Otherwise the comparison below compares the scalar form with itself.
+#if defined(__SSE2__)
+  EXPECT_STREQ(key_classes_form(), "sse2");
+#else
+  EXPECT_STREQ(key_classes_form(), "scalar");
+#endif
+}
+
+TEST(Segment, KeyClassesEqualTheScalarForm) {
+  // Every (Y, U, V) under key constants as estimate_screen() makes them (green, blue, dim and
+  // bright screens, the default and extreme thresholds), and odd lengths for the tails.
+  std::vector<std::uint8_t> y(1 << 16), u(1 << 16), v(1 << 16), a(1 << 16), b(1 << 16);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  long counts[3] = {};
+  for (int set = 0; set < 6; ++set) {
+    const double hue = set == 1 ? 2.0 : 3.9 + 0.3 * unit(rng);  // blue-ish or green-ish screen direction
+    const double sat = set == 2 ? 0.13 : set == 3 ? 3.5 : 0.3 + unit(rng);
+    const double bg = set == 4 ? 1.0 : 0.55, fg = set == 4 ? 0.9 : 0.30, tn = set == 5 ? 0.0 : 4 * (1 + 6 * unit(rng));
+    const double t = std::tan((set == 5 ? 80.0 : 30.0) * 3.14159265358979 / 180);
+    KeyConsts k{static_cast<std::int32_t>(std::lround(256 * std::cos(hue))),
+                static_cast<std::int32_t>(std::lround(256 * std::sin(hue))),
+                static_cast<std::int32_t>(std::lround(bg * sat * 256)),
+                static_cast<std::int32_t>(std::lround(fg * sat * 256)),
+                static_cast<std::int32_t>(std::lround(t * 256)),
+                static_cast<std::int32_t>(std::lround(std::min(2 * t, 20.0) * 256)),
+                static_cast<std::int32_t>(std::lround((3 + 20 * unit(rng)) * 256)),
+                set == 3 ? 255 : 150 + static_cast<int>(100 * unit(rng)),
+                set == 3 ? 300 : 200 + static_cast<int>(100 * unit(rng)),
+                set == 5 ? 0 : static_cast<std::int32_t>(std::lround(sat * 256)),
+                static_cast<std::int32_t>(std::lround(tn * 256))};
+    for (int yy = 0; yy < 256; ++yy) {
+      for (int i = 0; i < 1 << 16; ++i)
+        y[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(yy), u[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i >> 8),
+        v[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i);
+      const int n = (1 << 16) - (yy % 17);  // tails of 0..16 samples
+      key_classes(k, y.data(), u.data(), v.data(), n, a.data());
+      key_classes_scalar(k, y.data(), u.data(), v.data(), n, b.data());
+      for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(a[static_cast<std::size_t>(i)], b[static_cast<std::size_t>(i)])
+            << "set " << set << " Y " << yy << " U " << (i >> 8) << " V " << (i & 255);
+        ++counts[b[static_cast<std::size_t>(i)]];
+      }
+    }
+  }
+  for (long c : counts) EXPECT_GT(c, 100000);  // every class is compared
+}
+
+TEST(Segment, ThinLimbsSurviveTheCoarseSample) {
+  // A torso with 3-pixel fingers (vertical) and forearms (horizontal), one at every phase of the
+  // 4-pixel cells whose one sample block decides a whole cell when it and its neighbours agree:
+  // a limb between the samples must still be found (by the cells it mixes) and kept. Swallowed,
+  // a limb keeps none of its pixels.
+  Image8 mask(640, 480, 1, 0), frame;
+  for (int y = 150; y < 400; ++y)
+    for (int x = 250; x < 390; ++x) mask.row(y)[x] = 255;
+  std::vector<Rect> limbs;
+  for (int k = 0; k < 4; ++k) {
+    limbs.push_back(Rect{264 + 31 * k, 90, 3, 60});       // x phases 0, 3, 2, 1
+    limbs.push_back(Rect{390, 170 + 25 * k, 80, 3});      // y phases 2, 3, 0, 1
+  }
+  for (const Rect& r : limbs)
+    for (int y = r.y; y < r.y + r.height; ++y)
+      for (int x = r.x; x < r.x + r.width; ++x) mask.row(y)[x] = 255;
+  GreenScreenOptions g;
+  g.gradient = 0.5;
+  g.noise_sigma = 6;
+  compose_green_screen(mask, nullptr, g, frame);
+  // NV12 with each block's chroma averaged, as ISPs make it (bgr_to_nv12; OpenCV's I420 takes the
+  // top-left pixel's, which leaves a limb at an odd phase one block of chroma wide, and the 3x3
+  // majority removes it).
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  for (int form = 0; form < 2; ++form) {
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    for (int pass = 0; pass < 2; ++pass) {  // the whole frame, then the region around the last person
+      ASSERT_TRUE(seg.segment(form ? nv.view() : frame.view_bgr(), sil)) << form;
+      for (const Rect& r : limbs) {
+        int kept = 0;
+        for (int y = r.y; y < r.y + r.height; ++y)
+          for (int x = r.x; x < r.x + r.width; ++x) kept += sil.mask.row(y)[x] != 0;
+        EXPECT_GE(kept * 10, r.width * r.height * 8)
+            << (form ? "NV12" : "BGR") << " pass " << pass << " limb at " << r.x << ", " << r.y << ": " << kept;
+      }
+    }
   }
 }
