@@ -1,6 +1,7 @@
 #include "algo/vision/segment.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #if defined(__SSE2__)
@@ -1262,7 +1263,7 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
   const std::uint64_t stamp = static_cast<std::uint64_t>(stamp_) << 32;
   auto put = [&](int i, int nx, int ny) {
     const std::size_t j = plane_index(nx, ny);
-    nb.j[i] = j, nb.y[i] = by_[j], nb.x2[i] = 2 * nx, nb.y2[i] = 2 * ny;
+    nb.j[i] = j, nb.y[i] = by_[j], nb.pos[i] = static_cast<std::uint8_t>(3 * (ny - by + 1) + nx - bx + 1);
     std::uint64_t t = terms_[j];
     if ((t & ~std::uint64_t{0xffffffff}) != stamp) {
       const std::int32_t cu = bu_[j] - 128, cv = bv_[j] - 128;
@@ -1381,9 +1382,21 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
       // neighbour) whose mean luma is nearest its own, so the full-resolution luma edge
       // places the boundary (right for chroma averaged over the block, as ISPs make it).
       if (nb.n < 0) neighbours(nb.bx, nb.by, nb);  // on first use in the block
+      // The distance term (|2 (bx + dx) - x| + |2 (by + dy) - y|) / 2 of the neighbour at (dx, dy)
+      // for the pixel's place (x, y) in its block.
+      static constexpr auto kNear = [] {
+        std::array<std::array<std::uint8_t, 9>, 4> t{};
+        for (int p = 0; p < 4; ++p)
+          for (int q = 0; q < 9; ++q) {
+            const int ex = 2 * (q % 3 - 1) - (p & 1), ey = 2 * (q / 3 - 1) - (p >> 1);
+            t[p][q] = static_cast<std::uint8_t>(((ex < 0 ? -ex : ex) + (ey < 0 ? -ey : ey)) / 2);
+          }
+        return t;
+      }();
+      const std::uint8_t* near = kNear[static_cast<std::size_t>(((y - 2 * nb.by) << 1) | (x - 2 * nb.bx))].data();
       int best = 1 << 30, bn = -1;
       for (int i = 0; i < nb.n; ++i) {
-        const int d = std::abs(nb.y[i] - yy) + (std::abs(nb.x2[i] - x) + std::abs(nb.y2[i] - y)) / 2;
+        const int d = std::abs(nb.y[i] - yy) + near[nb.pos[i]];
         if (d < best) best = d, bn = i;
       }
       const std::size_t bj = bn < 0 ? bi : nb.j[bn];

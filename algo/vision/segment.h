@@ -157,7 +157,8 @@ class Segmenter {
     int bx, by, n;  // n < 0: the entries are not made yet (neighbours() makes them)
     std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
     std::size_t j[9];
-    int y[9], x2[9], y2[9];  // mean luma, 2 x block column and row
+    int y[9];                // mean luma
+    std::uint8_t pos[9];     // place around the block: 3 (dy + 1) + dx + 1
     std::int32_t along[9];   // the key's chroma terms (key_class() without the luma tests)
     std::uint8_t hue[9];     // bit 0: hue far off (person), 1: hue and length of a screen, 2: leans
     // The nearest sure-background and sure-person blocks within kMixReach blocks along the
