@@ -39,6 +39,14 @@ class SceneTest : public ::testing::Test {
     EXPECT_TRUE(p.ok());
     return std::move(p).value();
   }
+  // The rest pose with the arms down, composed under so into frame and truth.
+  void compose_arms_down(const SceneOptions& so) {
+    const Skeleton s = test::cmu_person(true);
+    const BodyModel model(s);
+    Image8 down, down_parts;
+    SilhouetteRenderer(model, CameraModel{}).render(test::rest_points(s), down, &down_parts);
+    compose_scene(down, &down_parts, so, frame, truth);
+  }
   Image8 mask, parts, frame, truth;
   Rect box, chair;
 };
@@ -121,13 +129,9 @@ TEST_F(SceneTest, MotionBlurredEdgesAreCutNearHalfCoverage) {
 // colour the key calls sure person. A pixel on the line between the screen and the person is
 // their mixture, cut at half, sure person or not; with the rule off the gaps are kept whole.
 TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
-  const Skeleton s = test::cmu_person(true);
-  const BodyModel model(s);
-  Image8 down, down_parts;
-  SilhouetteRenderer(model, CameraModel{}).render(test::rest_points(s), down, &down_parts);
   SceneOptions so;
   so.motion_blur = 12;
-  compose_scene(down, &down_parts, so, frame, truth);
+  compose_arms_down(so);
   Nv12Image nv;
   bgr_to_nv12(frame, nv);
   auto iou = [&](bool rule, bool nv12) {
@@ -160,6 +164,32 @@ TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {
     ASSERT_TRUE(seg.segment(frame.view_bgr(), sil)) << k;
     EXPECT_TRUE(seg.screen().valid);
     EXPECT_GE(mask_iou(sil.mask, truth), 0.95) << k;
+  }
+}
+
+// Purple trousers on a blue screen: a dull colour 45 degrees off the screen's hue at half its
+// saturation, uncertain by the key over their whole area. Sensor noise tips some of their
+// pixels past the midpoint of the key's limits, but nothing nearby changes colour (the blocks
+// around are as flat as the screen's noise), so they are not a mixture with the screen and stay
+// person: no pinholes through the legs.
+TEST_F(SceneTest, FlatUncertainColourIsNotAMixtureWithTheScreen) {
+  SceneOptions so;
+  so.screen_bgr[0] = 190, so.screen_bgr[1] = 90, so.screen_bgr[2] = 35;
+  compose_arms_down(so);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  for (const bool nv12 : {false, true}) {
+    SCOPED_TRACE(nv12);
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    ASSERT_TRUE(seg.segment(nv12 ? nv.view() : frame.view_bgr(), sil));
+    int missed = 0, extra = 0;
+    for (std::size_t i = 0; i < truth.data.size(); ++i)
+      missed += truth.data[i] && !sil.mask.data[i], extra += !truth.data[i] && sil.mask.data[i];
+    std::printf("blue screen, purple trousers (%s): IoU %.3f, missed %d, extra %d\n", nv12 ? "NV12" : "BGR",
+                mask_iou(sil.mask, truth), missed, extra);
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.94);  // 0.891 BGR, 0.878 NV12 with every uncertain pixel leaning
+    EXPECT_LE(missed, 600);                       // 1210, 1237 then
   }
 }
 

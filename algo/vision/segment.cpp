@@ -654,6 +654,7 @@ void Segmenter::estimate_screen() noexcept {
   thr_s_ = opt_.screen_noise > 0 ? static_cast<std::int32_t>(std::lround(screen_.saturation * 256)) : 0;
   noise_ = static_cast<std::int32_t>(std::lround(opt_.screen_noise * sigma * 256));
   screen_.noise = sigma;
+  flat_span_ = static_cast<std::int32_t>(std::lround(kFlatSigmas * sigma * 256));
   const double t = std::tan(std::clamp(opt_.max_hue_deg, 1.0, 80.0) * 3.14159265358979 / 180);
   tan_ = static_cast<std::int32_t>(std::lround(t * 256));
   tan2_ = static_cast<std::int32_t>(std::lround(std::min(t * 2, 20.0) * 256));
@@ -1207,6 +1208,11 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
       }
   }
   nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
+  std::int32_t lo = nb.along[0], hi = nb.along[0], ylo = nb.y[0], yhi = nb.y[0];
+  for (int i = 1; i < nb.n; ++i)
+    lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min(ylo, nb.y[i]), yhi = std::max(yhi, nb.y[i]);
+  nb.flat = hi - lo <= flat_span_ && (yhi - ylo) * 256 <= flat_span_;
+  if (nb.flat) nb.mix = false, nb.mix_done = true;  // no mixture here
 }
 
 // The mixture's ends for block nb (Neighbours::mix). The screen's end is the nearest
@@ -1321,7 +1327,8 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) con
       }
     }
   }
-  const bool mixable = opt_.mix_person ? k != 0 : k == 1;
+  if (k == 1 && nb.flat) lean = false;  // not a mixture: the key's uncertain class stands
+  const bool mixable = !nb.flat && (opt_.mix_person ? k != 0 : k == 1);
   if (mixable && !nb.mix_done) mix_ends(nb);
   if (mixable && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's

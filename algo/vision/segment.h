@@ -166,7 +166,14 @@ class Segmenter {
     // pixel of the block (mix_done).
     bool mix = false, mix_done = false;
     int b[3], f[3];
+    // The nine blocks' chroma along the screen's direction spans at most kFlatSigmas of the
+    // screen's noise: no edge crosses them, so an uncertain pixel here is not a mixture of the
+    // screen and the person but a colour of its own (dull purple on a blue screen, spill on
+    // light cloth), and it keeps the key's class (no lean, no mixture cut).
+    bool flat = false;
   };
+  static constexpr int kFlatSigmas = 6;
+  std::int32_t flat_span_ = 0;  // kFlatSigmas x the screen's noise (x 256)
   static constexpr int kMixReach = 8;
   int win_x0_ = 0, win_y0_ = 0, win_x1_ = -1, win_y1_ = -1;  // refine()'s blocks: the far mixture search
   std::int64_t line_r2_ = 0;  // a mixture's squared distance from its line, bound (x 1)
