@@ -1207,12 +1207,17 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
         put(nb.n++, nx, ny);
       }
   }
-  nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
+  nb.mix_done = nb.flat_done = false;  // flat_test(), then mix_ends(), on the first pixel that needs them
+}
+
+// Neighbours::flat for block nb; a flat block has no mixture (mix_ends() is not needed).
+void Segmenter::flat_test(Neighbours& nb) const noexcept {
+  nb.flat_done = true;
   std::int32_t lo = nb.along[0], hi = nb.along[0], ylo = nb.y[0], yhi = nb.y[0];
   for (int i = 1; i < nb.n; ++i)
     lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min(ylo, nb.y[i]), yhi = std::max(yhi, nb.y[i]);
   nb.flat = hi - lo <= flat_span_ && (yhi - ylo) * 256 <= flat_span_;
-  if (nb.flat) nb.mix = false, nb.mix_done = true;  // no mixture here
+  if (nb.flat) nb.mix = false, nb.mix_done = true;
 }
 
 // The mixture's ends for block nb (Neighbours::mix). The screen's end is the nearest
@@ -1327,8 +1332,9 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) con
       }
     }
   }
+  if ((k == 1 || (k == 2 && opt_.mix_person)) && !nb.flat_done) flat_test(nb);
   if (k == 1 && nb.flat) lean = false;  // not a mixture: the key's uncertain class stands
-  const bool mixable = !nb.flat && (opt_.mix_person ? k != 0 : k == 1);
+  const bool mixable = (opt_.mix_person ? k != 0 : k == 1) && !nb.flat;
   if (mixable && !nb.mix_done) mix_ends(nb);
   if (mixable && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's

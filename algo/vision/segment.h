@@ -170,7 +170,7 @@ class Segmenter {
     // screen's noise: no edge crosses them, so an uncertain pixel here is not a mixture of the
     // screen and the person but a colour of its own (dull purple on a blue screen, spill on
     // light cloth), and it keeps the key's class (no lean, no mixture cut).
-    bool flat = false;
+    bool flat = false, flat_done = false;
   };
   static constexpr int kFlatSigmas = 6;
   std::int32_t flat_span_ = 0;  // kFlatSigmas x the screen's noise (x 256)
@@ -180,6 +180,7 @@ class Segmenter {
   bool mixed_block(int bx, int by) const noexcept;
   void neighbours(int bx, int by, Neighbours& nb) noexcept;
   void mix_ends(Neighbours& nb) const noexcept;
+  void flat_test(Neighbours& nb) const noexcept;
   int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept;
   int key_class(int y, int u, int v) const noexcept;
   bool key_leans_screen(int y, int u, int v) const noexcept;
