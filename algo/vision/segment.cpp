@@ -740,6 +740,7 @@ void Segmenter::estimate_screen() noexcept {
   thr_s_ = opt_.screen_noise > 0 ? static_cast<std::int32_t>(std::lround(screen_.saturation * 256)) : 0;
   noise_ = static_cast<std::int32_t>(std::lround(opt_.screen_noise * sigma * 256));
   screen_.noise = sigma;
+  flat_span_ = static_cast<std::int32_t>(std::lround(kFlatSigmas * sigma * 256));
   const double t = std::tan(std::clamp(opt_.max_hue_deg, 1.0, 80.0) * 3.14159265358979 / 180);
   tan_ = static_cast<std::int32_t>(std::lround(t * 256));
   tan2_ = static_cast<std::int32_t>(std::lround(std::min(t * 2, 20.0) * 256));
@@ -1292,6 +1293,18 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
   }
 }
 
+// Neighbours::flat for block nb (its entries made first if need be); a flat block has no
+// mixture (mix_ends() is not needed).
+void Segmenter::flat_test(Neighbours& nb) noexcept {
+  if (nb.n < 0) neighbours(nb.bx, nb.by, nb);
+  nb.flat_done = true;
+  std::int32_t lo = nb.along[0], hi = nb.along[0], ylo = nb.y[0], yhi = nb.y[0];
+  for (int i = 1; i < nb.n; ++i)
+    lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min(ylo, nb.y[i]), yhi = std::max(yhi, nb.y[i]);
+  nb.flat = hi - lo <= flat_span_ && (yhi - ylo) * 256 <= flat_span_;
+  if (nb.flat) nb.mix = false, nb.mix_done = true;
+}
+
 // The mixture's ends for block nb (Neighbours::mix). The screen's end is the nearest
 // sure-background block; the person's end the sure-person block farthest in colour from it in
 // the opposite direction (blocks nearer the edge may themselves be mixed: a blurred thin limb).
@@ -1417,7 +1430,9 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
       }
     }
   }
-  const bool mixable = opt_.mix_person ? k != 0 : k == 1;
+  if ((k == 1 || (k == 2 && opt_.mix_person)) && !nb.flat_done) flat_test(nb);
+  if (k == 1 && nb.flat) lean = false;  // not a mixture: the key's uncertain class stands
+  const bool mixable = (opt_.mix_person ? k != 0 : k == 1) && !nb.flat;
   if (mixable && !nb.mix_done) mix_ends(nb);
   if (mixable && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's
@@ -1519,7 +1534,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       if (have_ignore_ && ignore_[static_cast<std::size_t>(by) * cw_ + bx]) continue;  // never the person
       if (!inner) {  // neighbours() on the first pixel that needs them (BGR: an uncertain one)
         nb.bx = bx, nb.by = by, nb.n = -1, nb.bi = plane_index(bx, by), nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
-        nb.mix_done = false;  // mix_ends() on the first uncertain pixel only
+        nb.mix_done = nb.flat_done = false;  // flat_test(), then mix_ends(), on the first pixel that needs them
       }
       bool any = false;
       for (int y = y0; y <= y1; ++y)
