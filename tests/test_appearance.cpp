@@ -164,3 +164,65 @@ TEST(Appearance, ANodeShowingNoHeadDoesNotBeatAHeadThatMatches) {
   EXPECT_LT(m.penalty(2), m.penalty(1));  // no head is weaker evidence than a head facing away
   EXPECT_EQ(m.penalty(2), m.penalty(3));
 }
+
+TEST(Appearance, AThinPartShowingItsNeighbourDoesNotMoveItsColour) {
+  // The forearm is two samples wide; one frame in three its labels show the sleeve beside it in
+  // six of its eight samples (a pose a little off). Skin and hair differ mainly in brightness
+  // (scripts/heldout-eval.sh --tuning's c5: palette 5, YCbCr skin 105/103/160, hair 69/106/165,
+  // sleeve 168/159/133). A mean of the forearm's samples moves a quarter of the way to the sleeve
+  // (Cb 117) and the face then reads hair, so the facing cue turns a person facing the camera
+  // round (01_01, issue 9, heading7 note); the median of the samples stays the skin.
+  const CanonicalSize size{32, 48};
+  GraphContents c = test::small_contents(2, size);
+  const int gw = size.width / kColourStep, samples = colour_sample_count(size);
+  c.parts.assign(static_cast<std::size_t>(2 * samples), static_cast<std::uint8_t>(PartLabel::None));
+  const std::array<std::uint8_t, 3> hair{69, 106, 165}, skin{105, 103, 160}, shirt{168, 159, 133},
+      sleeve{168, 159, 133};
+  auto set = [&](int node, int x, int y, PartLabel l) {
+    c.parts[static_cast<std::size_t>(node * samples + y * gw + x)] = static_cast<std::uint8_t>(l);
+  };
+  for (int node = 0; node < 2; ++node) {
+    for (int y = 0; y < 4; ++y)
+      for (int x = 6; x < 10; ++x) set(node, x, y, y == 0 || node == 1 ? PartLabel::Hair : PartLabel::Face);
+    for (int y = 4; y < 16; ++y)
+      for (int x = 4; x < 12; ++x) set(node, x, y, PartLabel::Torso);
+    for (int y = 4; y < 8; ++y)
+      for (int x = 0; x < 4; ++x) set(node, x, y, PartLabel::UpperArmL);
+    for (int y = 8; y < 12; ++y)
+      for (int x = 0; x < 2; ++x) set(node, x, y, PartLabel::ForeArmL);
+  }
+  for (int i = 0; i < 2; ++i)
+    for (int k = 0; k < 2; ++k) c.twins.push_back(static_cast<std::uint32_t>(i ^ 1));
+  auto frame = [&](bool off) {
+    std::vector<std::uint8_t> live(static_cast<std::size_t>(4 * samples), 0);
+    auto see = [&](int x, int y, const std::array<std::uint8_t, 3>& col) {
+      std::uint8_t* p = live.data() + 4 * (y * gw + x);
+      std::copy(col.begin(), col.end(), p);
+      p[3] = 1;
+    };
+    for (int y = 0; y < 4; ++y)
+      for (int x = 6; x < 10; ++x) see(x, y, y == 0 ? hair : skin);
+    for (int y = 4; y < 16; ++y)
+      for (int x = 4; x < 12; ++x) see(x, y, shirt);
+    for (int y = 4; y < 8; ++y)
+      for (int x = 0; x < 4; ++x) see(x, y, sleeve);
+    for (int y = 8; y < 12; ++y)
+      for (int x = 0; x < 2; ++x) see(x, y, off && y < 11 ? sleeve : skin);
+    return live;
+  };
+  auto g = make_graph(c);
+  ASSERT_TRUE(g.ok()) << g.error();
+  const std::vector<std::uint8_t> heading{0, 128};
+  AppearanceOptions o;
+  o.weight = 0;
+  AppearanceModel m(*g, o, heading);
+  for (int f = 0; f < 96; ++f) m.learn(0, frame(f % 3 == 1));
+  ASSERT_TRUE(m.ready());
+  const auto& st = m.stat(AppearanceClass::Skin);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(st.mean[k] >> 8, skin[static_cast<std::size_t>(k)], 2) << k;
+  const std::vector<std::uint8_t> live = frame(false);
+  m.prepare(live);
+  EXPECT_LT(m.penalty(0), m.penalty(1));  // the face reads skin: facing the camera wins
+  EXPECT_EQ(m.penalty(0), m.penalty_scalar(0));
+  EXPECT_EQ(m.penalty(1), m.penalty_scalar(1));
+}

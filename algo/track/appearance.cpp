@@ -38,6 +38,8 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, s
       valid_(static_cast<std::size_t>(samples_)),
       skin_(static_cast<std::size_t>(samples_)),
       class_lut_(16, 0),
+      hist_(static_cast<std::size_t>(kAppearanceClassCount) * 3 * 256, 0),
+      frame_hist_(static_cast<std::size_t>(kAppearanceClassCount) * 3 * 256, 0),
       valid_index_(static_cast<std::size_t>(samples_)),
       cost_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
       facing_table_(static_cast<std::size_t>(samples_) * kAppearanceClassCount),
@@ -57,6 +59,7 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, s
 void AppearanceModel::reset() noexcept {
   frames_ = 0;
   cls_ = {};
+  std::fill(hist_.begin(), hist_.end(), 0u);
 }
 
 void AppearanceModel::prepare(std::span<const std::uint8_t> samples) noexcept {
@@ -411,7 +414,7 @@ void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noe
   // top of the head); a twin that does not face the other way cannot tell which it is.
   const bool opposite = !heading_.empty() && HeadingCost::flipped(heading_[static_cast<std::size_t>(node)],
                                                                   heading_[static_cast<std::size_t>(twin)]);
-  std::array<std::int64_t, kAppearanceClassCount * 3> sum{};
+  std::fill(frame_hist_.begin(), frame_hist_.end(), std::uint16_t{0});
   std::array<std::int32_t, kAppearanceClassCount> count{};
   for (int s = 0; s < samples_; ++s) {
     const std::uint8_t* x = samples.data() + 4 * s;
@@ -421,19 +424,30 @@ void AppearanceModel::learn(int node, std::span<const std::uint8_t> samples) noe
     const int cb = class_lut_[static_cast<std::size_t>((b[s / 2] >> sh) & 15)];
     if (ca == 0 || ca != cb || ca == static_cast<int>(AppearanceClass::Face)) continue;
     if (ca == static_cast<int>(AppearanceClass::Hair) && !opposite) continue;
-    for (int k = 0; k < 3; ++k) sum[static_cast<std::size_t>(3 * ca + k)] += x[k];
+    for (int k = 0; k < 3; ++k) ++frame_hist_[(static_cast<std::size_t>(3 * ca + k) << 8) + x[k]];
     ++count[static_cast<std::size_t>(ca)];
   }
+  // Per class seen in the frame: the older samples forgotten (after the warm-up), the frame's
+  // added, and the mean set to each channel's median.
   for (int c = 1; c < kAppearanceClassCount; ++c) {
-    const std::int32_t n = count[static_cast<std::size_t>(c)];
-    if (n == 0) continue;
+    if (count[static_cast<std::size_t>(c)] == 0) continue;
     ClassStat& st = cls_[static_cast<std::size_t>(c)];
     for (int k = 0; k < 3; ++k) {
-      const std::int32_t m = static_cast<std::int32_t>((sum[static_cast<std::size_t>(3 * c + k)] << 8) / n);
-      if (st.frames < opt_.warmup)
-        st.mean[k] = static_cast<std::int32_t>((static_cast<std::int64_t>(st.mean[k]) * st.frames + m) / (st.frames + 1));
-      else
-        st.mean[k] += (m - st.mean[k]) / (1 << opt_.rate_shift);
+      const std::size_t base = static_cast<std::size_t>(3 * c + k) << 8;
+      std::uint32_t* h = hist_.data() + base;
+      const std::uint16_t* f = frame_hist_.data() + base;
+      std::uint64_t total = 0;
+      for (int v = 0; v < 256; ++v) {
+        if (st.frames >= opt_.warmup) h[v] -= h[v] >> opt_.rate_shift;
+        h[v] += kHistOne * f[v];
+        total += h[v];
+      }
+      int level = 0;
+      for (std::uint64_t below = 0; level < 255; ++level) {
+        below += h[level];
+        if (2 * below > total) break;
+      }
+      st.mean[k] = level << 8;
     }
     ++st.frames;
   }

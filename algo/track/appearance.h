@@ -14,6 +14,11 @@
 // facing away taught the face class her hair (held-out 07_01, issue 9 note). A wrong heading
 // therefore cannot teach it wrong face or hair colours.
 // The first `warmup` such frames set the statistics; later frames move them by 2^-rate_shift.
+// A class's colour is the per-channel median of its samples over those frames (older frames
+// forgotten by 2^-rate_shift a frame), not their mean: the hands and forearms are a sample or
+// two wide, so under their labels a frame often shows the sleeve or the shirt, and a mean
+// pulled towards the sleeve made the face nearer the hair than the hands for a person whose
+// skin and hair differ mainly in brightness (issue 9, heading7 note: palette 5 on 01_01).
 // Fixed point throughout; no allocation after construction.
 #include <array>
 #include <cstdint>
@@ -97,7 +102,8 @@ class AppearanceModel {
   // Learns from a confidently matched frame committed to `node`.
   void learn(int node, std::span<const std::uint8_t> samples) noexcept;
 
-  // The learned mean (Y, Cb, Cr) of a class, Q8; count 0 when never seen.
+  // The learned colour (Y, Cb, Cr) of a class, Q8: the per-channel median of its samples (learn());
+  // frames 0 when never seen.
   struct ClassStat {
     std::int32_t mean[3] = {0, 0, 0};
     std::int32_t frames = 0;
@@ -116,6 +122,11 @@ class AppearanceModel {
   std::vector<std::uint8_t> skin_;       // samples: 1 nearer skin than hair, 0 nearer hair
   bool facing_ = false;                  // skin_ is meaningful (skin and hair both learned)
   std::vector<std::uint8_t> class_lut_;  // part label -> appearance class
+  // learn()'s sample histograms, classes x channels x 256 levels, a sample counting
+  // kHistOne and forgotten by 2^-rate_shift a frame after the warm-up; a frame's samples.
+  static constexpr std::uint32_t kHistOne = 1u << 12;
+  std::vector<std::uint32_t> hist_;
+  std::vector<std::uint16_t> frame_hist_;
   // What penalty() adds up, per covered sample of the prepared frame (the first valid_count_
   // of valid_index_) and class: (weight x cost) | weight << 32; with facing_ also
   // head | wrong << 16. A node's penalty is then one table look-up per covered sample.
