@@ -15,27 +15,27 @@ namespace posegraph::cli {
 namespace fs = std::filesystem;
 
 int print_eval(const std::vector<ClipEval>& rows) {
-  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s %8s %8s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
-              "single", "path/orc", "trim!=full", "head!", "grd_hd!");
+  std::printf("%-16s %6s %9s %9s %9s %9s %9s %9s %8s %8s %8s %9s\n", "clip", "frames", "path_mm", "greedy", "global", "oracle",
+              "single", "path/orc", "trim!=full", "head!", "grd_hd!", "blend_mm");
   ClipEval tot;
   double w = 0;
   for (const auto& r : rows) {
-    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%%\n", r.name.c_str(), r.frames,
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%% %9.1f\n", r.name.c_str(), r.frames,
                 r.path_mm, r.greedy_mm, r.global_mm, r.oracle_mm, r.single_mm, r.path_mm / r.oracle_mm,
                 100.0 * r.trimmed_differs / r.frames, 100.0 * r.heading_wrong / r.frames,
-                100.0 * r.greedy_heading_wrong / r.frames);
+                100.0 * r.greedy_heading_wrong / r.frames, r.blend_mm);
     const double f = r.frames;
-    tot.path_mm += r.path_mm * f, tot.greedy_mm += r.greedy_mm * f, tot.global_mm += r.global_mm * f;
+    tot.path_mm += r.path_mm * f, tot.blend_mm += r.blend_mm * f, tot.greedy_mm += r.greedy_mm * f, tot.global_mm += r.global_mm * f;
     tot.oracle_mm += r.oracle_mm * f, tot.single_mm += r.single_mm * f;
     tot.trimmed_differs += r.trimmed_differs, tot.frames += r.frames;
     tot.heading_wrong += r.heading_wrong, tot.greedy_heading_wrong += r.greedy_heading_wrong;
     w += f;
   }
   if (w > 0)
-    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%%\n", "overall", tot.frames,
+    std::printf("%-16s %6d %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %7.1f%% %7.1f%% %7.1f%% %9.1f\n", "overall", tot.frames,
                 tot.path_mm / w, tot.greedy_mm / w, tot.global_mm / w, tot.oracle_mm / w, tot.single_mm / w,
                 tot.path_mm / tot.oracle_mm, 100.0 * tot.trimmed_differs / tot.frames,
-                100.0 * tot.heading_wrong / tot.frames, 100.0 * tot.greedy_heading_wrong / tot.frames);
+                100.0 * tot.heading_wrong / tot.frames, 100.0 * tot.greedy_heading_wrong / tot.frames, tot.blend_mm / w);
   return 0;
 }
 
@@ -77,17 +77,19 @@ struct EvalArgs {
   int head_weight = AppearanceOptions{}.head_weight;
   bool excess_cost = AppearanceOptions{}.excess_cost;
   bool assume_facing = false;
+  int blend = TrackerOptions{}.blend;
+  double blend_window = score_to_double(TrackerOptions{}.blend_window);
 };
 
 // One row per clip and frame.
 int write_trace(const std::string& path, const std::vector<ClipEval>& rows) {
   return write_text_file(path, [&](std::FILE* f) {
-    std::fprintf(f, "clip,frame,node,truth_heading,path_heading,heading_wrong,path_mm,single_mm,oracle_mm,swap_mm\n");
+    std::fprintf(f, "clip,frame,node,truth_heading,path_heading,heading_wrong,path_mm,single_mm,oracle_mm,swap_mm,blend_mm\n");
     for (const auto& r : rows)
       for (std::size_t i = 0; i < r.trace.size(); ++i) {
         const EvalFrame& e = r.trace[i];
-        std::fprintf(f, "%s,%zu,%u,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f\n", r.name.c_str(), i, e.node, e.truth_heading,
-                     e.path_heading, e.heading_wrong ? 1 : 0, e.path_mm, e.single_mm, e.oracle_mm, e.swap_mm);
+        std::fprintf(f, "%s,%zu,%u,%.1f,%.1f,%d,%.1f,%.1f,%.1f,%.1f,%.1f\n", r.name.c_str(), i, e.node, e.truth_heading,
+                     e.path_heading, e.heading_wrong ? 1 : 0, e.path_mm, e.single_mm, e.oracle_mm, e.swap_mm, e.blend_mm);
       }
   });
 }
@@ -124,6 +126,8 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.appearance.head_weight = a.head_weight;
   opt.tracker.appearance.excess_cost = a.excess_cost;
   opt.tracker.twins = !a.no_twins;
+  opt.tracker.blend = a.blend;
+  opt.tracker.blend_window = static_cast<Score>(std::lround(a.blend_window * kScoreOne));
   opt.tracker.open_heading = !a.assume_facing;
   opt.trace = !a.trace.empty();
   std::string err;
@@ -147,6 +151,14 @@ Command add_eval(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-full", a->no_full, "Skip the every-node comparison run");
+  cmd->add_option("--blend", a->blend,
+                  "Output pose: blend of this many best candidates facing the committed node's way (1: the node; "
+                  "column blend_mm)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxBlend));
+  cmd->add_option("--blend-window", a->blend_window, "... of those scoring within this of the best")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 2.0));
   cmd->add_option("--trace", a->trace,
                   "Write the path's frames against the truth to this CSV (heading, error, best single node, "
                   "oracle, left/right swap)");

@@ -5,7 +5,8 @@
 # held-out clips rendered as another person (--girth 1.15 --limbs 0.93 --colours 7) in three
 # conditions: as recorded, starting facing away (--heading 180) and turning round mid-clip
 # (--turn 180). Prints one table: subject, condition, path mm, oracle mm, single node mm,
-# path/oracle, heading wrong %, and the clips where the path is worse than the single node.
+# path/oracle, heading wrong %, the blended output (TrackerOptions::blend) and on how many clips it is
+# worse than the single node, and the clips where the path is worse than the single node.
 #
 #   scripts/heldout-eval.sh [--tuning] [--trace] [--table-only] [--posegraph BIN] [--out DIR] [-- EVAL OPTIONS]
 #
@@ -82,20 +83,20 @@ awk '
     s = substr($1, 1, 2); f = $2
     key = s SUBSEP c
     if (!(key in fr)) { if (!(s in seen)) { seen[s] = 1; subj[++ns] = s } }
-    fr[key] += f; p[key] += $3 * f; o[key] += $6 * f; sg[key] += $7 * f
+    fr[key] += f; p[key] += $3 * f; o[key] += $6 * f; sg[key] += $7 * f; bl[key] += $12 * f
     hw = $10; sub(/%/, "", hw); h[key] += hw * f / 100
     if ($3 > $7) worse[key] = worse[key] " " $1
-    n[key]++; if ($3 > $7) nw[key]++
-    T = "all" SUBSEP c; fr[T] += f; p[T] += $3 * f; o[T] += $6 * f; sg[T] += $7 * f; h[T] += hw * f / 100
+    n[key]++; if ($3 > $7) nw[key]++; if ($12 > $7) { nbw[key]++; nbw["all" SUBSEP c]++ }
+    T = "all" SUBSEP c; fr[T] += f; p[T] += $3 * f; o[T] += $6 * f; sg[T] += $7 * f; h[T] += hw * f / 100; bl[T] += $12 * f
     n[T]++; if ($3 > $7) nw[T]++
   }
   END {
-    printf "%-7s %-9s %6s %8s %8s %8s %8s %7s  %s\n", "subject", "condition", "frames", "path_mm", "oracle", "single",
-           "path/orc", "head!%", "path>single"
+    printf "%-7s %-9s %6s %8s %8s %8s %8s %7s %8s %8s  %s\n", "subject", "condition", "frames", "path_mm", "oracle", "single",
+           "path/orc", "head!%", "blend_mm", "bl>single", "path>single"
     subj[++ns] = "all"
     for (i = 1; i <= ns; ++i) for (j = 1; j <= nc; ++j) {
       k = subj[i] SUBSEP conds[j]; if (!(k in fr)) continue
-      printf "%-7s %-9s %6d %8.1f %8.1f %8.1f %8.2f %6.1f%%  %d/%d%s\n", subj[i], conds[j], fr[k], p[k] / fr[k],
-             o[k] / fr[k], sg[k] / fr[k], p[k] / o[k], 100 * h[k] / fr[k], nw[k], n[k], worse[k]
+      printf "%-7s %-9s %6d %8.1f %8.1f %8.1f %8.2f %6.1f%% %8.1f %6d/%d  %d/%d%s\n", subj[i], conds[j], fr[k], p[k] / fr[k],
+             o[k] / fr[k], sg[k] / fr[k], p[k] / o[k], 100 * h[k] / fr[k], bl[k] / fr[k], nbw[k], n[k], nw[k], n[k], worse[k]
     }
   }' "$out/$split-recorded.txt" "$out/$split-away.txt" "$out/$split-turn.txt"

@@ -155,6 +155,90 @@ TEST(TrackerGenerated, EvalTraceAgreesWithTheClipFigures) {
   EXPECT_EQ(q->path_mm, r->path_mm);
 }
 
+// The output pose (TrackerOptions::blend): the best-scoring candidates of the committed frame
+// that face the committed node's way, best first, weights positive and not increasing; one node
+// (the committed one) with blend 1.
+TEST(TrackerGenerated, OutputBlendsTheBestCandidatesFacingTheCommittedWay) {
+  const Graph& g = generated_graph();
+  const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
+  std::vector<std::uint8_t> heading(static_cast<std::size_t>(g.node_count()));
+  const std::vector<int> major = major_joints(g.skeleton());
+  for (int v = 0; v < g.node_count(); ++v)
+    heading[static_cast<std::size_t>(v)] = posture_heading_256(g.skeleton(), major, g.positions(v));
+  for (int blend : {1, 8}) {
+    TrackerOptions to;
+    to.blend = blend;
+    Tracker t(g, to);
+    TrackOutput o;
+    int outputs = 0, blended = 0;
+    auto check = [&] {
+      ++outputs;
+      ASSERT_GE(o.blend_count, 1);
+      ASSERT_LE(o.blend_count, blend);
+      if (blend == 1) {
+        EXPECT_EQ(o.blend_node[0], o.node);
+        return;
+      }
+      blended += o.blend_count > 1;
+      for (int j = 0; j < o.blend_count; ++j) {
+        EXPECT_GT(o.blend_weight[static_cast<std::size_t>(j)], 0);
+        if (j > 0) {
+          EXPECT_LE(o.blend_weight[static_cast<std::size_t>(j)], o.blend_weight[static_cast<std::size_t>(j - 1)]);
+        }
+        EXPECT_FALSE(HeadingCost::flipped(heading[o.blend_node[static_cast<std::size_t>(j)]], heading[o.node]));
+      }
+    };
+    for (int i = 0; i < 40; ++i)
+      if (t.push({g.image((7 * i) % g.node_count()), px}, o)) check();
+    while (t.flush(o)) check();
+    EXPECT_EQ(outputs, 40);
+    if (blend > 1) {
+      EXPECT_GT(blended, 20);
+    }
+  }
+}
+
+// blend_channels: a node blended with itself is itself (rotations through the rotation mean and
+// back, positions through the weighted mean); without blend nodes, the committed node.
+TEST(TrackerGenerated, BlendOfOneNodeIsThatNode) {
+  const Graph& g = generated_graph();
+  const int v = g.node_count() / 2;
+  const auto ch = g.channels(v);
+  std::vector<float> out(ch.size());
+  TrackOutput o;
+  o.node = static_cast<std::uint32_t>(v);
+  blend_channels(g, o, out);
+  for (std::size_t c = 0; c < ch.size(); ++c) EXPECT_EQ(out[c], ch[c]);
+  o.blend_count = 3;
+  o.blend_node = {o.node, o.node, o.node};
+  o.blend_weight = {kScoreOne, kScoreOne / 2, 1};
+  blend_channels(g, o, out);
+  for (std::size_t c = 0; c < ch.size(); ++c) EXPECT_NEAR(out[c], ch[c], 1e-3) << c;
+}
+
+// On clips the graph has not seen, the blended output is nearer the truth than the committed
+// nodes (with blend 1 the two are the same).
+TEST(TrackerGenerated, BlendedOutputIsNearerTheTruthThanTheCommittedNodes) {
+  const Graph& g = generated_graph();
+  double path = 0, blended = 0;
+  for (MotionKind k : {MotionKind::WalkInPlace, MotionKind::Squat}) {
+    GenOptions go;
+    go.seed = 79;  // not among the training seeds
+    go.seconds = 3;
+    EvalOptions eo;
+    eo.compare_full = false;
+    auto r = evaluate_clip(g, generate_motion(k, go), motion_kind_name(k), eo);
+    ASSERT_TRUE(r.ok()) << r.error();
+    std::printf("  %-14s path %6.1f  blended %6.1f mm\n", r->name.c_str(), r->path_mm, r->blend_mm);
+    path += r->path_mm, blended += r->blend_mm;
+    eo.tracker.blend = 1;
+    auto one = evaluate_clip(g, generate_motion(k, go), motion_kind_name(k), eo);
+    ASSERT_TRUE(one.ok()) << one.error();
+    EXPECT_NEAR(one->blend_mm, one->path_mm, 0.05);
+  }
+  EXPECT_LT(blended, path);
+}
+
 TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {
   const Graph& g = generated_graph();
   const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());

@@ -110,24 +110,41 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
       wrong += std::abs(angle_diff(posture_heading(&nodes[out_nodes[i] * m]), posture_heading(&truth[i * m]))) > kPi / 2;
     return wrong;
   };
-  auto run = [&](const TrackerOptions& to, std::vector<std::uint32_t>& out_nodes) {
+  // The blended output's error per frame (the path's run only).
+  std::vector<float> blend_err;
+  std::vector<float> blended(static_cast<std::size_t>(g.skeleton().channel_count));
+  std::vector<Vec3> bpos(m);
+  auto run = [&](const TrackerOptions& to, std::vector<std::uint32_t>& out_nodes, std::vector<float>* blend_out = nullptr) {
     Tracker t(g, to);
     out_nodes.assign(nf, 0);
+    if (blend_out) blend_out->assign(nf, 0.0f);
     TrackOutput o;
+    auto take = [&](const TrackOutput& x) {
+      out_nodes[static_cast<std::size_t>(x.frame)] = x.node;
+      if (!blend_out) return;
+      blend_channels(g, x, blended);
+      std::copy(blended.begin(), blended.end(), buf.begin());
+      major_positions(skel, buf, scale, major, scratch, bpos.data());
+      (*blend_out)[static_cast<std::size_t>(x.frame)] =
+          static_cast<float>(1000.0 * mpjpe(bpos.data(), &truth[static_cast<std::size_t>(x.frame) * m], m));
+    };
     for (std::size_t i = 0; i < nf; ++i) {
       const std::span<const std::uint8_t> in =
           person[i] ? std::span<const std::uint8_t>(q.data() + i * px, px) : std::span<const std::uint8_t>();
       const std::span<const std::uint8_t> col =
           coloured[i] ? std::span<const std::uint8_t>(colours.data() + i * cs, cs) : std::span<const std::uint8_t>();
-      if (t.push(in, o, col)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
+      if (t.push(in, o, col)) take(o);
     }
-    while (t.flush(o)) out_nodes[static_cast<std::size_t>(o.frame)] = o.node;
+    while (t.flush(o)) take(o);
     double s = 0;
     for (std::size_t i = 0; i < nf; ++i) s += mpjpe(&nodes[out_nodes[i] * m], &truth[i * m], m);
     return 1000.0 * s / static_cast<double>(nf);
   };
   std::vector<std::uint32_t> path_nodes, other;
-  r.path_mm = run(opt.tracker, path_nodes);
+  r.path_mm = run(opt.tracker, path_nodes, &blend_err);
+  double bsum = 0;
+  for (float e : blend_err) bsum += e;
+  r.blend_mm = bsum / static_cast<double>(nf);
   TrackerOptions greedy = opt.tracker;
   greedy.lag = 0;
   r.greedy_mm = run(greedy, other);
@@ -174,6 +191,7 @@ Result<ClipEval> evaluate_clip(const Graph& g, const Motion& clip, const std::st
       e.path_mm = static_cast<float>(1000.0 * mpjpe(&nodes[v * m], &truth[i * m], m));
       e.single_mm = static_cast<float>(1000.0 * mpjpe(sv, &truth[i * m], m));
       e.swap_mm = static_cast<float>(1000.0 * mpjpe(&nodes[swap * m], &truth[i * m], m));
+      e.blend_mm = blend_err[i];
     }
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -39,13 +39,15 @@ struct EvalFrame {
   // The committed node's left/right swap (the heading twin of its mirror twin: same heading,
   // arms and legs swapped): its error, the path's had it confused left and right.
   float swap_mm = 0;
+  float blend_mm = 0;           // the tracker's blended output (TrackerOptions::blend)
 };
 
 struct ClipEval {
   std::string name;
   int frames = 0;
   int no_person = 0;           // frames the segmentation found no one in
-  double path_mm = 0;          // the tracker of EvalOptions::tracker
+  double path_mm = 0;          // the tracker of EvalOptions::tracker: its committed nodes
+  double blend_mm = 0;         // ... its output pose, the blend of TrackerOptions::blend
   double greedy_mm = 0;        // same, lag 0
   double global_mm = 0;        // per-frame global search (no graph)
   double oracle_mm = 0;        // nearest node to the truth per frame: the floor on this graph

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 
 #include "algo/mocap/joints.h"
 #include "algo/vision/colour.h"
@@ -197,6 +198,119 @@ bool Tracker::flush(TrackOutput& out) noexcept {
   return commit(out);
 }
 
+// The blend: the best-scoring states of the committed frame facing the committed node's way
+// (ties: lower node id), at most opt_.blend of them, those within blend_window of the best,
+// each weighing its score minus (best - blend_window).
+void Tracker::choose_blend(const Slot& s, TrackOutput& out) const noexcept {
+  out.blend_count = 1;
+  out.blend_node[0] = out.node;
+  out.blend_weight[0] = kScoreOne;
+  const int k = std::clamp(opt_.blend, 1, kMaxBlend);
+  if (k == 1 || !s.person || s.count == 0) return;
+  const std::uint8_t h = heading_[out.node];
+  std::array<Scored, kMaxBlend> top{};
+  int n = 0;
+  auto before = [](const Scored& a, const Scored& b) { return a.score != b.score ? a.score > b.score : a.node < b.node; };
+  for (int i = 0; i < s.count; ++i) {
+    const Scored& st = s.states[static_cast<std::size_t>(i)];
+    if (HeadingCost::flipped(heading_[st.node], h)) continue;
+    if (n == k && !before(st, top[static_cast<std::size_t>(k - 1)])) continue;
+    int j = n < k ? n++ : k - 1;
+    for (; j > 0 && before(st, top[static_cast<std::size_t>(j - 1)]); --j) top[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j - 1)];
+    top[static_cast<std::size_t>(j)] = st;
+  }
+  if (n == 0) return;
+  const Score low = top[0].score - std::max<Score>(opt_.blend_window, 1);
+  out.blend_count = 0;
+  for (int j = 0; j < n && top[static_cast<std::size_t>(j)].score > low; ++j) {
+    out.blend_node[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].node;
+    out.blend_weight[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].score - low;
+    ++out.blend_count;
+  }
+}
+
+namespace {
+// R = R_a0(x0) R_a1(x1) R_a2(x2) (BVH order, three different axes) back to the three angles,
+// degrees; of the two solutions, the one nearer `near` (wrapped differences).
+std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, const std::array<double, 3>& near) {
+  const int i = ax[0], j = ax[1], k = ax[2];
+  const double sg = (j - i + 3) % 3 == 1 ? 1.0 : -1.0;  // an even permutation of x, y, z
+  const double b = std::asin(std::clamp(sg * r.m[i][k], -1.0, 1.0));
+  const double a = std::atan2(-sg * r.m[j][k], r.m[k][k]);
+  const double c = std::atan2(-sg * r.m[i][j], r.m[i][i]);
+  const std::array<double, 3> one{rad2deg(a), rad2deg(b), rad2deg(c)};
+  const std::array<double, 3> two{one[0] + 180, 180 - one[1], one[2] + 180};
+  auto far = [&](const std::array<double, 3>& e) {
+    double d = 0;
+    for (int q = 0; q < 3; ++q) d += std::fabs(std::remainder(e[q] - near[q], 360.0));
+    return d;
+  };
+  std::array<double, 3> best = far(two) < far(one) ? two : one;
+  for (int q = 0; q < 3; ++q) best[q] = near[q] + std::remainder(best[q] - near[q], 360.0);
+  return best;
+}
+}  // namespace
+
+void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) noexcept {
+  const Skeleton& sk = g.skeleton();
+  const int nb = std::clamp(o.blend_count, 0, kMaxBlend);
+  const std::uint32_t first = nb > 0 ? o.blend_node[0] : o.node;
+  const auto base = g.channels(static_cast<int>(first));
+  const std::size_t nc = std::min(out.size(), base.size());
+  double wsum = 0;
+  std::array<double, kMaxBlend> w{};
+  for (int j = 0; j < nb; ++j) wsum += w[static_cast<std::size_t>(j)] = std::max<Score>(o.blend_weight[static_cast<std::size_t>(j)], 0);
+  for (std::size_t c = 0; c < nc; ++c) out[c] = base[c];
+  if (nb <= 1 || wsum <= 0) return;
+  auto ch = [&](int j, std::size_t c) -> double { return g.channels(static_cast<int>(o.blend_node[static_cast<std::size_t>(j)]))[c]; };
+  for (const Joint& jt : sk.joints) {
+    // Rotations: three channels about three different axes are blended as rotations (the mean
+    // of the rotation matrices, back to angles), so two spellings of one rotation blend to it.
+    std::array<int, 3> ax{}, rc{};
+    int nr = 0;
+    bool fits = true;
+    for (std::size_t q = 0; q < jt.channels.size(); ++q) {
+      const std::size_t c = static_cast<std::size_t>(jt.first_channel) + q;
+      if (c >= nc) {
+        fits = false;
+        continue;
+      }
+      if (!is_rotation(jt.channels[q])) {
+        double acc = 0;
+        for (int j = 0; j < nb; ++j) acc += w[static_cast<std::size_t>(j)] * ch(j, c);
+        out[c] = static_cast<float>(acc / wsum);
+      } else if (nr < 3) {
+        ax[static_cast<std::size_t>(nr)] = channel_axis(jt.channels[q]), rc[static_cast<std::size_t>(nr)] = static_cast<int>(c), ++nr;
+      } else {
+        fits = false;
+      }
+    }
+    if (nr == 3 && fits && ax[0] != ax[1] && ax[1] != ax[2] && ax[0] != ax[2]) {
+      Mat3 mean;
+      for (auto& row : mean.m) row[0] = row[1] = row[2] = 0;
+      for (int j = 0; j < nb; ++j) {
+        Mat3 r;
+        for (int q = 0; q < 3; ++q) r = r * axis_rotation(ax[static_cast<std::size_t>(q)], ch(j, static_cast<std::size_t>(rc[static_cast<std::size_t>(q)])));
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) mean.m[a][b] += w[static_cast<std::size_t>(j)] / wsum * r.m[a][b];
+      }
+      const std::array<double, 3> near{base[static_cast<std::size_t>(rc[0])], base[static_cast<std::size_t>(rc[1])],
+                                       base[static_cast<std::size_t>(rc[2])]};
+      const std::array<double, 3> e = euler_of(mean, ax, near);
+      for (int q = 0; q < 3; ++q) out[static_cast<std::size_t>(rc[static_cast<std::size_t>(q)])] = static_cast<float>(e[static_cast<std::size_t>(q)]);
+    } else {
+      // Otherwise each rotation channel on its own: the first node's angle plus the weighted
+      // mean of the differences from it, wrapped to (-180, 180].
+      for (int q = 0; q < nr; ++q) {
+        const std::size_t c = static_cast<std::size_t>(rc[static_cast<std::size_t>(q)]);
+        double acc = 0;
+        for (int j = 1; j < nb; ++j) acc += w[static_cast<std::size_t>(j)] * std::remainder(ch(j, c) - base[c], 360.0);
+        out[c] = static_cast<float>(base[c] + acc / wsum);
+      }
+    }
+  }
+}
+
 bool Tracker::commit(TrackOutput& out) noexcept {
   for (int i = 0; i < filled_; ++i) {
     const Slot& s = slot(i);
@@ -226,6 +340,7 @@ bool Tracker::commit(TrackOutput& out) noexcept {
     keep_best_seeds(lastf.count);
   }
   out.node = static_cast<std::uint32_t>(committed_);
+  choose_blend(first, out);
   out.score = 0;
   for (int i = 0; i < first.count; ++i)
     if (first.states[static_cast<std::size_t>(i)].node == out.node) out.score = first.ncc[static_cast<std::size_t>(i)];

@@ -3,6 +3,7 @@
 // look-ahead window by dynamic programming and commit its first node. With lag L the output
 // for frame t is known when frame t + L arrives (latency L frames); L = 0 is greedy.
 // All memory is allocated by the constructor; push() and flush() never allocate or throw.
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -49,7 +50,24 @@ struct TrackerOptions {
   // differs). Has effect only with the appearance cue on.
   bool open_heading = true;
   AppearanceOptions appearance;      // the live colour model (weight 0: silhouette only)
+  // The output pose: a score-weighted blend of the joint angles of up to this many best-scoring
+  // candidates of the committed frame that face the committed node's way (TrackOutput::blend,
+  // blend_channels); 1: the committed node alone. The silhouette and colour cost often cannot
+  // tell the nodes near the truth apart: on the tuning split the oracle node scored below the
+  // committed one on 95 % of the frames the path was 40 mm or more off it, and the mean of the
+  // best few lands nearer the truth than any one of them (issue 9 note, posture6). At most
+  // kMaxBlend.
+  int blend = 8;
+  // Only candidates scoring within this (Q15) of the best one count, each weighing its score
+  // minus (best - blend_window): where the cue is sharp, the best node alone. Tuning split
+  // (recorded / away / turn, blend_mm; path 76.4 / 85.1 / 80.2): 0.01: 75.1 / 84.3 / 81.2,
+  // 0.02: 71.8 / 81.0 / 78.3, 0.05: 65.4 / 76.9 / 72.8, 0.1: 63.3 / 75.6 / 71.1, 0.2: 64.6 / 76.3 /
+  // 73.4. 0.05 because 0.1 makes the generated test clips (a sharp cue) worse than the committed
+  // nodes (walk 23.4 -> 28.7 mm), 0.05 does not (24.5, squat 22.6 -> 20.3).
+  Score blend_window = kScoreOne / 20;
 };
+
+inline constexpr int kMaxBlend = 8;
 
 struct TrackOutput {
   std::int64_t frame = -1;  // input frame index this output is for
@@ -57,7 +75,22 @@ struct TrackOutput {
   Score score = 0;          // silhouette correlation of the node with that frame (the confidence)
   TrackStatus status = TrackStatus::Tracking;
   bool jumped = false;      // the path restarted (no reachable state), i.e. a discontinuity
+  // The pose to output (TrackerOptions::blend): these nodes' joint angles weighted by these
+  // weights, best-scoring first (blend_channels); one node, `node`, when blending is off or the
+  // frame had no person.
+  int blend_count = 0;
+  std::array<std::uint32_t, kMaxBlend> blend_node{};
+  std::array<Score, kMaxBlend> blend_weight{};
 };
+
+// The blended joint angles of `o` (TrackOutput::blend_*) into `out` (the graph skeleton's
+// channel_count values): positions the weighted mean; a joint's three rotations about three
+// axes the weighted mean of its rotation matrices turned back into angles in the joint's channel
+// order (of the two solutions, the one nearer the first node's angles), so that two spellings
+// of one rotation blend to it; other rotation channels the first node's angle plus the weighted
+// mean of the differences wrapped to (-180, 180]. Without blend nodes, o.node's channels. Never
+// allocates (the daemon still publishes o.node's angles).
+void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) noexcept;
 
 struct TrackerCounters {
   CascadeCounters cascade;
@@ -101,6 +134,7 @@ class Tracker {
   void candidates_for_new_frame(bool all) noexcept;
   bool commit(TrackOutput& out) noexcept;
   void keep_best_seeds(int k) noexcept;
+  void choose_blend(const Slot& s, TrackOutput& out) const noexcept;
 
   const Graph& g_;
   TrackerOptions opt_;
