@@ -154,7 +154,7 @@ class Segmenter {
   std::int32_t keep(std::int32_t nr, std::int32_t best, Box& box) noexcept;
   std::int32_t holes(std::int32_t nk, const Box& box, int max_hole) noexcept;
   struct Neighbours {
-    int bx, by, n;
+    int bx, by, n;  // n < 0: the entries are not made yet (neighbours() makes them)
     std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
     std::size_t j[9];
     int y[9], x2[9], y2[9];  // mean luma, 2 x block column and row
@@ -173,7 +173,7 @@ class Segmenter {
   bool mixed_block(int bx, int by) const noexcept;
   void neighbours(int bx, int by, Neighbours& nb) noexcept;
   void mix_ends(Neighbours& nb) const noexcept;
-  int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) const noexcept;
+  int pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noexcept;
   int key_class(int y, int u, int v) const noexcept;
   bool key_leans_screen(int y, int u, int v) const noexcept;
   int plate_class(int y, int u, int v, int py, int pu, int pv, int spread) const noexcept;
@@ -232,6 +232,18 @@ class Segmenter {
   std::int32_t plate_du_ = 0, plate_dv_ = 0, plate_gain_ = 256;  // live vs plate screen
   Rect hint_, last_box_;
 };
+
+// The chroma key's per-frame constants (Segmenter's fixed-point thresholds) and its class of n
+// samples (0 sure background, 1 uncertain, 2 sure person): key_classes() is SSE2 where the build
+// has it (key_classes_form() says which), the same integers as key_classes_scalar(). For tests.
+struct KeyConsts {
+  std::int32_t ku, kv, tb, tf, t1, t2, ma, yu, yp, ts, tn;
+};
+void key_classes(const KeyConsts& k, const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int n,
+                 std::uint8_t* out) noexcept;
+void key_classes_scalar(const KeyConsts& k, const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int n,
+                        std::uint8_t* out) noexcept;
+const char* key_classes_form() noexcept;
 
 // Bounding box of the non-zero pixels of a mask (empty if none).
 Rect mask_bounds(const Image8& mask);
