@@ -109,6 +109,20 @@ Motion motion_of_nodes(const Graph& g, const std::vector<std::uint32_t>& nodes, 
   return m;
 }
 
+Motion motion_of_outputs(const Graph& g, const std::vector<TrackOutput>& outs, double frame_time) {
+  Motion m;
+  m.skeleton = g.skeleton();
+  m.frame_time = frame_time;
+  const std::size_t nc = static_cast<std::size_t>(m.skeleton.channel_count);
+  m.values.resize(outs.size() * nc);
+  std::vector<float> pose(nc);
+  for (std::size_t i = 0; i < outs.size(); ++i) {
+    blend_channels(g, outs[i], pose);
+    std::copy(pose.begin(), pose.end(), m.values.begin() + static_cast<std::ptrdiff_t>(i * nc));
+  }
+  return m;
+}
+
 bool parse_canonical(const std::string& s, CanonicalSize& out) {
   int w = 0, h = 0;
   char tail = 0;

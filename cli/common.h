@@ -12,6 +12,7 @@
 #include "algo/core/result.h"
 #include "algo/graph/graph.h"
 #include "algo/mocap/bvh.h"
+#include "algo/track/tracker.h"
 #include "algo/vision/camera_model.h"
 #include "algo/vision/encode.h"
 
@@ -52,6 +53,8 @@ Result<std::vector<Motion>> read_clips(const std::vector<std::string>& inputs, c
 Result<CameraModel> camera_or_default(const std::string& path);
 // One BVH frame per entry of `nodes`: the node's channels.
 Motion motion_of_nodes(const Graph& g, const std::vector<std::uint32_t>& nodes, double frame_time);
+// The tracker's output poses (blend_channels: the blend of each committed frame's best candidates).
+Motion motion_of_outputs(const Graph& g, const std::vector<TrackOutput>& outs, double frame_time);
 
 // "WxH", both positive multiples of 4 (the encoder's block size). False when malformed.
 bool parse_canonical(const std::string& s, CanonicalSize& out);

@@ -114,7 +114,6 @@ int run_track(const TrackArgs& a) {
   const BodyModel model(g->skeleton());
   SilhouetteRenderer renderer(model, cam);
 
-  std::vector<std::uint32_t> nodes;
   std::vector<TrackOutput> outs;
   // The preview needs the input frame and silhouette of the frame being committed, which is
   // `lag` frames old: keep that many in a small ring.
@@ -164,9 +163,8 @@ int run_track(const TrackArgs& a) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (outs.empty()) return fail(a.input + ": no frames");
 
-  for (const auto& x : outs) nodes.push_back(x.node);
   const double fps = a.fps > 0 ? a.fps : (src.fps() > 0 ? src.fps() : 30.0);
-  if (Status s = write_bvh(a.out, motion_of_nodes(*g, nodes, 1.0 / fps)); !s) return fail(s.error());
+  if (Status s = write_bvh(a.out, motion_of_outputs(*g, outs, 1.0 / fps)); !s) return fail(s.error());
   if (!a.csv.empty())
     if (int rc = write_csv(a.csv, outs); rc) return rc;
   int tracking = 0;

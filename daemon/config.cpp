@@ -7,6 +7,7 @@
 
 #include "algo/core/read_file.h"
 #include "algo/core/toml_input.h"
+#include "algo/track/tracker.h"
 
 namespace posegraph::daemon {
 namespace {
@@ -149,6 +150,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   tr.integer("queue_depth", c.queue_depth, 1, 64);
   tr.number("colour_weight", c.colour_weight, 0, 8);
   tr.number("turn_cost", c.turn_cost, 0, 8);
+  tr.integer("blend", c.blend, 1, kMaxBlend);
   tr.finish();
 
   Table mb(top.sub("modbus"), "modbus.", name, err);

@@ -39,6 +39,7 @@ struct DaemonConfig {
   int queue_depth = 4;
   double colour_weight = 1.0;  // the live colour cue against heading flips (0: silhouette only)
   double turn_cost = 0.25;     // what a step that turns the heading round costs the path
+  int blend = 8;               // published angles: blend of up to this many best candidates (1: the node's)
 
   bool modbus_enabled = true;
   // [modbus]: defaults and ranges in daemon/modbus/limits.h, shared with ModbusServerConfig.

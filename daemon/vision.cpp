@@ -28,6 +28,7 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
   po.tracker.appearance.weight = static_cast<Score>(std::lround(cfg.colour_weight * kScoreOne));
   if (cfg.colour_weight == 0) po.tracker.appearance.facing_weight = 0;  // colour off: silhouette only
   po.tracker.turn_cost = static_cast<Score>(std::lround(cfg.turn_cost * kScoreOne));
+  po.tracker.blend = cfg.blend;
   po.segment.mix_person = cfg.mix_person;
   return po;
 }
@@ -37,7 +38,7 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
 struct Daemon::Vision {
   Vision(const Graph& graph, const DaemonConfig& cfg)
       : pipeline(graph, pipeline_options(cfg)), plate(cfg, graph.camera().width, graph.camera().height),
-        setup(graph) {}
+        setup(graph), pose(static_cast<std::size_t>(graph.skeleton().channel_count)) {}
   FramePipeline pipeline;
   PlateKeeper plate;
   SetupMonitor setup;  // check-setup's checks on the first frames: log and STATUS
@@ -50,6 +51,7 @@ struct Daemon::Vision {
   std::uint64_t last_processed = 0, last_watchdog = 0, last_status_note = 0;
   std::uint64_t captured_at_note = 0, processed_at_note = 0;  // counts at the last STATUS note
   std::uint32_t sequence = 0;
+  std::vector<float> pose;  // the published pose's channels (blend_channels), sized once
 };
 
 void Daemon::vision_loop() {
@@ -132,9 +134,10 @@ void Daemon::process_frame(Vision& v, QueuedFrame& f) {
     snap.node = out.node;
     snap.confidence = static_cast<std::uint16_t>(
         std::clamp<std::int64_t>(static_cast<std::int64_t>(out.score) * 10000 / kScoreOne, 0, 10000));
-    const auto ch = parts_.graph.channels(static_cast<int>(out.node));
+    // The joint angles: the blend of the committed frame's best candidates (TrackerOptions::blend).
+    blend_channels(parts_.graph, out, v.pose);
     for (std::size_t i = 0; i < joints_.channels.size(); ++i)
-      snap.angles_deg[i] = joints_.channels[i] >= 0 ? ch[static_cast<std::size_t>(joints_.channels[i])] : 0.0f;
+      snap.angles_deg[i] = joints_.channels[i] >= 0 ? v.pose[static_cast<std::size_t>(joints_.channels[i])] : 0.0f;
   }
   snap.sequence = v.sequence;
   snap.timestamp_ms = static_cast<std::uint32_t>(captured / 1'000'000ull);

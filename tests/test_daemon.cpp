@@ -119,6 +119,10 @@ TEST(Daemon, ModbusAnglesEqualOfflineTracking) {
   for (const Image8& f : w.frames)
     if (offline.process(f.view_bgr(), o)) expect.push_back(o);
   ASSERT_EQ(expect.size(), w.frames.size() - lag);
+  // Some frames publish a blend of several candidates, not one node's angles (TrackerOptions::blend).
+  int blended = 0;
+  for (const TrackOutput& e : expect) blended += e.blend_count > 1;
+  EXPECT_GT(blended, 0);
 
   hal::MockClock clock;
   hal::MockCamera cam(clock);
@@ -142,7 +146,9 @@ TEST(Daemon, ModbusAnglesEqualOfflineTracking) {
     if (i < static_cast<std::size_t>(lag)) continue;
     const TrackOutput& e = expect[i - lag];
     EXPECT_EQ((std::uint32_t{regs[reg::kNode]} << 16) | regs[reg::kNode + 1], e.node) << "frame " << i;
-    const auto ch = w.graph.channels(static_cast<int>(e.node));
+    // The angles are the offline pipeline's output pose (the blend of its best candidates).
+    std::vector<float> ch(static_cast<std::size_t>(w.graph.skeleton().channel_count));
+    blend_channels(w.graph, e, ch);
     for (int k = 0; k < 3 * nj; ++k) {
       const int ci = jm->channels[static_cast<std::size_t>(k)];
       const float want = ci >= 0 ? ch[static_cast<std::size_t>(ci)] : 0.0f;

@@ -66,6 +66,8 @@ TEST(DaemonConfig, WrongTypeAndRange) {
   EXPECT_NE(e.find("box.toml:4: tracking.colour_weight"), std::string::npos) << e;
   e = err_of(std::string(kMin) + "[tracking]\nturn_cost = 9\n");
   EXPECT_NE(e.find("box.toml:4: tracking.turn_cost"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[tracking]\nblend = 9\n");
+  EXPECT_NE(e.find("box.toml:4: tracking.blend: 9 is out of range 1..8"), std::string::npos) << e;
   e = err_of(std::string(kMin) + "[camera]\nbackend = \"v4l2\"\n");
   EXPECT_NE(e.find("box.toml:4: camera.backend: \"v4l2\" is not one of"), std::string::npos) << e;
 }
