@@ -216,6 +216,67 @@ TEST(TrackerGenerated, BlendOfOneNodeIsThatNode) {
   for (std::size_t c = 0; c < ch.size(); ++c) EXPECT_NEAR(out[c], ch[c], 1e-3) << c;
 }
 
+namespace {
+// A joint's rotation from its three rotation channels in channel order.
+Mat3 joint_rotation(const Joint& jt, std::span<const float> ch) {
+  Mat3 r;
+  for (std::size_t q = 0; q < jt.channels.size(); ++q)
+    if (is_rotation(jt.channels[q]))
+      r = r * axis_rotation(channel_axis(jt.channels[q]), ch[static_cast<std::size_t>(jt.first_channel) + q]);
+  return r;
+}
+// a * (a^T b)^(1/2): the rotation halfway along the shortest way from a to b (Rodrigues).
+Mat3 halfway(const Mat3& a, const Mat3& b) {
+  const Mat3 d = a.transposed() * b;
+  const double cos_t = std::clamp((d.m[0][0] + d.m[1][1] + d.m[2][2] - 1) / 2, -1.0, 1.0), t = std::acos(cos_t);
+  if (t < 1e-9) return a;
+  Vec3 k{d.m[2][1] - d.m[1][2], d.m[0][2] - d.m[2][0], d.m[1][0] - d.m[0][1]};
+  k = normalized(k);
+  const double h = t / 2, c = std::cos(h), s = std::sin(h), v = 1 - c;
+  Mat3 r;
+  r.m[0][0] = c + k.x * k.x * v, r.m[0][1] = k.x * k.y * v - k.z * s, r.m[0][2] = k.x * k.z * v + k.y * s;
+  r.m[1][0] = k.y * k.x * v + k.z * s, r.m[1][1] = c + k.y * k.y * v, r.m[1][2] = k.y * k.z * v - k.x * s;
+  r.m[2][0] = k.z * k.x * v - k.y * s, r.m[2][1] = k.z * k.y * v + k.x * s, r.m[2][2] = c + k.z * k.z * v;
+  return a * r;
+}
+}  // namespace
+
+// Two nodes blended with equal weights: every joint's rotation is the rotation halfway between
+// theirs (for two rotations the nearest rotation to the mean of their matrices is the midpoint),
+// whichever axis moves; a plain mean of the matrices read back as angles shrinks the middle
+// axis's angle.
+TEST(TrackerGenerated, EqualBlendOfTwoNodesIsTheMidpointRotation) {
+  const Graph& g = generated_graph();
+  const Skeleton& sk = g.skeleton();
+  std::vector<float> out(static_cast<std::size_t>(sk.channel_count));
+  int joints = 0;
+  double worst = 0, moved = 0;
+  for (int u = 1; u + 7 < g.node_count(); u += g.node_count() / 9) {
+    const int v = u + 7;
+    TrackOutput o;
+    o.node = static_cast<std::uint32_t>(u);
+    o.blend_count = 2;
+    o.blend_node = {o.node, static_cast<std::uint32_t>(v)};
+    o.blend_weight = {kScoreOne / 4, kScoreOne / 4};
+    blend_channels(g, o, out);
+    for (const Joint& jt : sk.joints) {
+      int nr = 0;
+      for (Channel c : jt.channels) nr += is_rotation(c);
+      if (nr != 3) continue;
+      const Mat3 a = joint_rotation(jt, g.channels(u)), b = joint_rotation(jt, g.channels(v));
+      const Mat3 want = halfway(a, b), got = joint_rotation(jt, out);
+      double d = 0, ab = 0;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) d = std::max(d, std::fabs(want.m[i][j] - got.m[i][j])), ab = std::max(ab, std::fabs(a.m[i][j] - b.m[i][j]));
+      worst = std::max(worst, d), moved = std::max(moved, ab);
+      ++joints;
+    }
+  }
+  EXPECT_GT(joints, 50);
+  EXPECT_GT(moved, 0.3);  // some joints turn a long way between the two nodes
+  EXPECT_LT(worst, 2e-4);
+}
+
 // On clips the graph has not seen, the blended output is nearer the truth than the committed
 // nodes (with blend 1 the two are the same).
 TEST(TrackerGenerated, BlendedOutputIsNearerTheTruthThanTheCommittedNodes) {

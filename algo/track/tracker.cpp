@@ -230,6 +230,31 @@ void Tracker::choose_blend(const Slot& s, TrackOutput& out) const noexcept {
 }
 
 namespace {
+// The rotation nearest m (its polar factor, by Newton's iteration X <- (X + X^-T) / 2, which
+// converges quadratically from any matrix with a positive determinant); false when m is nearly
+// singular or a reflection (the blended rotations spread too widely to have a mean).
+bool nearest_rotation(Mat3& m) noexcept {
+  for (int it = 0; it < 30; ++it) {
+    const auto& a = m.m;
+    Mat3 cof;  // the cofactor matrix: X^-T = cof / det
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        cof.m[i][j] = a[(i + 1) % 3][(j + 1) % 3] * a[(i + 2) % 3][(j + 2) % 3] -
+                      a[(i + 1) % 3][(j + 2) % 3] * a[(i + 2) % 3][(j + 1) % 3];
+    const double det = a[0][0] * cof.m[0][0] + a[0][1] * cof.m[0][1] + a[0][2] * cof.m[0][2];
+    if (!(det > 1e-6)) return false;
+    double change = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const double next = 0.5 * (a[i][j] + cof.m[i][j] / det);
+        change = std::max(change, std::fabs(next - a[i][j]));
+        m.m[i][j] = next;
+      }
+    if (change < 1e-12) return true;
+  }
+  return true;
+}
+
 // R = R_a0(x0) R_a1(x1) R_a2(x2) (BVH order, three different axes) back to the three angles,
 // degrees; of the two solutions, the one nearer `near` (wrapped differences).
 std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, const std::array<double, 3>& near) {
@@ -285,8 +310,9 @@ void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) 
         fits = false;
       }
     }
-    if (nr == 3 && fits && ax[0] != ax[1] && ax[1] != ax[2] && ax[0] != ax[2]) {
-      Mat3 mean;
+    Mat3 mean;
+    bool as_rotation = nr == 3 && fits && ax[0] != ax[1] && ax[1] != ax[2] && ax[0] != ax[2];
+    if (as_rotation) {
       for (auto& row : mean.m) row[0] = row[1] = row[2] = 0;
       for (int j = 0; j < nb; ++j) {
         Mat3 r;
@@ -294,6 +320,11 @@ void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) 
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) mean.m[a][b] += w[static_cast<std::size_t>(j)] / wsum * r.m[a][b];
       }
+      // The mean of rotation matrices is not a rotation (read back as angles, the middle axis's
+      // angle shrinks); its nearest rotation is the chordal mean.
+      as_rotation = nearest_rotation(mean);
+    }
+    if (as_rotation) {
       const std::array<double, 3> near{base[static_cast<std::size_t>(rc[0])], base[static_cast<std::size_t>(rc[1])],
                                        base[static_cast<std::size_t>(rc[2])]};
       const std::array<double, 3> e = euler_of(mean, ax, near);
