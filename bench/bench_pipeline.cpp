@@ -268,6 +268,35 @@ BENCHMARK(BM_FramePipeline)
     ->Args({0, 0, 0})
     ->Unit(benchmark::kMicrosecond);
 
+// The output pose the daemon publishes: blend_channels() over the tracker's outputs for the test
+// frames (lag 12, the default blend), one output per iteration; not part of BM_FramePipeline.
+void BM_OutputBlend(benchmark::State& st) {
+  Fixture& f = fixture();
+  PipelineOptions po;
+  po.tracker.lag = 12;
+  po.tracker.blend = static_cast<int>(st.range(0));
+  FramePipeline p(f.graph, po);
+  std::vector<TrackOutput> outs;
+  TrackOutput o;
+  for (const Image8& fr : f.frames)
+    if (p.process(fr.view_bgr(), o)) outs.push_back(o);
+  while (p.flush(o)) outs.push_back(o);
+  if (outs.empty()) {
+    st.SkipWithError("no outputs");
+    return;
+  }
+  std::vector<float> pose(static_cast<std::size_t>(f.graph.skeleton().channel_count));
+  std::size_t i = 0;
+  double nodes = 0;
+  for (const TrackOutput& x : outs) nodes += x.blend_count;
+  for (auto _ : st) {
+    blend_channels(f.graph, outs[i++ % outs.size()], pose);
+    benchmark::DoNotOptimize(pose.data());
+  }
+  st.counters["nodes/blend"] = nodes / static_cast<double>(outs.size());
+}
+BENCHMARK(BM_OutputBlend)->ArgNames({"blend"})->Arg(8)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 // The whole frame on other graphs ($POSEGRAPH_BENCH_GRAPHS), same frames, in the same run.
 void frame_pipeline_on(benchmark::State& st, const Graph& g, bool cues) {
   Fixture& f = fixture();

@@ -289,8 +289,9 @@ void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) 
   if (nb <= 1 || wsum <= 0) return;
   auto ch = [&](int j, std::size_t c) -> double { return g.channels(static_cast<int>(o.blend_node[static_cast<std::size_t>(j)]))[c]; };
   for (const Joint& jt : sk.joints) {
-    // Rotations: three channels about three different axes are blended as rotations (the mean
-    // of the rotation matrices, back to angles), so two spellings of one rotation blend to it.
+    // Rotations: three channels about three different axes are blended as rotations (the
+    // nearest rotation to the mean of the rotation matrices, back to angles), so two spellings
+    // of one rotation blend to it.
     std::array<int, 3> ax{}, rc{};
     int nr = 0;
     bool fits = true;
@@ -310,6 +311,12 @@ void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) 
         fits = false;
       }
     }
+    // Joints every blended node holds at the same angles (fingers, toes) keep them.
+    bool same = true;
+    for (int q = 0; q < nr && same; ++q)
+      for (int j = 1; j < nb && same; ++j)
+        same = ch(j, static_cast<std::size_t>(rc[static_cast<std::size_t>(q)])) == base[static_cast<std::size_t>(rc[static_cast<std::size_t>(q)])];
+    if (same) continue;  // out[] already holds the first node's angles
     Mat3 mean;
     bool as_rotation = nr == 3 && fits && ax[0] != ax[1] && ax[1] != ax[2] && ax[0] != ax[2];
     if (as_rotation) {
