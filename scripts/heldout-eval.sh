@@ -5,7 +5,8 @@
 # held-out clips rendered as another person (--girth 1.15 --limbs 0.93 --colours 7) in three
 # conditions: as recorded, starting facing away (--heading 180) and turning round mid-clip
 # (--turn 180). Prints one table: subject, condition, path mm, oracle mm, single node mm,
-# path/oracle, heading wrong %, and the clips where the path is worse than the single node.
+# path/oracle, heading wrong %, the blended output (TrackerOptions::blend) and on how many clips it is
+# worse than the single node, and the clips where the path is worse than the single node.
 #
 #   scripts/heldout-eval.sh [--tuning] [--trace] [--table-only] [--posegraph BIN] [--out DIR] [-- EVAL OPTIONS]
 #
@@ -106,18 +107,18 @@ awk '
     split(key SUBSEP "all" who SUBSEP c SUBSEP "all" SUBSEP c, ks, SUBSEP)
     for (t = 1; t <= (who == "" ? 3 : 5); t += 2) {
       K = ks[t] SUBSEP ks[t + 1]
-      fr[K] += f; p[K] += $3 * f; o[K] += $6 * f; sg[K] += $7 * f; h[K] += hw * f / 100
-      n[K]++; if ($3 > $7) { nw[K]++; if (t == 1) worse[K] = worse[K] " " $1 }
+      fr[K] += f; p[K] += $3 * f; o[K] += $6 * f; sg[K] += $7 * f; h[K] += hw * f / 100; bl[K] += $12 * f
+      n[K]++; if ($3 > $7) { nw[K]++; if (t == 1) worse[K] = worse[K] " " $1 }; if ($12 > $7) nbw[K]++
     }
   }
   END {
-    printf "%-7s %-9s %6s %8s %8s %8s %8s %7s  %s\n", "subject", "condition", "frames", "path_mm", "oracle", "single",
-           "path/orc", "head!%", "path>single"
+    printf "%-7s %-9s %6s %8s %8s %8s %8s %7s %8s %8s  %s\n", "subject", "condition", "frames", "path_mm", "oracle", "single",
+           "path/orc", "head!%", "blend_mm", "bl>single", "path>single"
     for (w = 1; w <= nwho; ++w) subj[++ns] = "all" whos[w]
     if (nwho > 1) subj[++ns] = "all"
     for (i = 1; i <= ns; ++i) for (j = 1; j <= nc; ++j) {
       k = subj[i] SUBSEP conds[j]; if (!(k in fr)) continue
-      printf "%-7s %-9s %6d %8.1f %8.1f %8.1f %8.2f %6.1f%%  %d/%d%s\n", subj[i], conds[j], fr[k], p[k] / fr[k],
-             o[k] / fr[k], sg[k] / fr[k], p[k] / o[k], 100 * h[k] / fr[k], nw[k], n[k], worse[k]
+      printf "%-7s %-9s %6d %8.1f %8.1f %8.1f %8.2f %6.1f%% %8.1f %6d/%d  %d/%d%s\n", subj[i], conds[j], fr[k], p[k] / fr[k],
+             o[k] / fr[k], sg[k] / fr[k], p[k] / o[k], 100 * h[k] / fr[k], bl[k] / fr[k], nbw[k], n[k], nw[k], n[k], worse[k]
     }
   }' "${tables[@]}"
