@@ -296,6 +296,7 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   bu_.resize(blocks);
   bv_.resize(blocks);
   terms_.assign(blocks, 0);
+  if (opt_.mix_person) along_.assign(blocks, 0);
   ignore_.assign(blocks, 0);
   const std::size_t ncx = static_cast<std::size_t>((cw_ + 1) / 2), ncy = static_cast<std::size_t>((ch_ + 1) / 2);
   cell_.resize(ncx * ncy + 1);
@@ -1311,34 +1312,40 @@ void Segmenter::flat_test(Neighbours& nb) noexcept {
 void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   nb.mix_done = true;
   const int bx = nb.bx, by = nb.by;
-  const std::uint8_t* cls = tmp_.data();
   // Beyond kMixReach only inside refine()'s blocks (the person's box), which the region holds.
   const int reach = opt_.mix_person ? std::max<int>(kMixReach, opt_.mix_reach) : kMixReach;
-  auto outside = [&](int k, int nx, int ny) {
-    return nx < 0 || ny < 0 || nx >= cw_ || ny >= ch_ ||
-           (k > kMixReach && (nx < win_x0_ || nx > win_x1_ || ny < win_y0_ || ny > win_y1_));
-  };
-  int db = reach + 1, dmax = -1, dir = 0;
-  std::size_t jb = 0, jf = 0;
-  static constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-  for (int i = 0; i < 4; ++i)
-    for (int k = 1; k <= reach && k < db; ++k) {
-      const int nx = bx + k * kDir[i][0], ny = by + k * kDir[i][1];
-      if (outside(k, nx, ny)) break;
-      if (cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx] == 0) db = k, jb = plane_index(nx, ny), dir = i;
-    }
+  // Per direction (+x, -x, +y, -y): the last step k inside the frame, and inside the window
+  // beyond kMixReach (the block is in the window), and the step between the blocks' classes.
+  const int last[4] = {std::min({reach, cw_ - 1 - bx, std::max(kMixReach, win_x1_ - bx)}),
+                       std::min({reach, bx, std::max(kMixReach, bx - win_x0_)}),
+                       std::min({reach, ch_ - 1 - by, std::max(kMixReach, win_y1_ - by)}),
+                       std::min({reach, by, std::max(kMixReach, by - win_y0_)})};
+  const std::ptrdiff_t step[4] = {1, -1, stride_, -static_cast<std::ptrdiff_t>(stride_)};
+  const std::uint8_t* self = tmp_.data() + static_cast<std::size_t>(by + 1) * stride_ + 1 + bx;
+  int db = reach + 1, dir = 0, dmax = -1;
+  for (int i = 0; i < 4; ++i) {
+    const int kn = std::min(last[i], db - 1);
+    const std::uint8_t* q = self;
+    for (int k = 1; k <= kn; ++k)
+      if (*(q += step[i]) == 0) {
+        db = k, dir = i;
+        break;
+      }
+  }
   nb.mix = false;
   if (db > reach) return;
+  static constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  const std::size_t jb = plane_index(bx + db * kDir[dir][0], by + db * kDir[dir][1]);
   nb.b[0] = by_[jb], nb.b[1] = bu_[jb], nb.b[2] = bv_[jb];
+  std::size_t jf = 0;
   {  // away from the screen
-    const auto& d = kDir[dir ^ 1];
-    for (int k = 1; k <= reach; ++k) {
-      const int nx = bx + k * d[0], ny = by + k * d[1];
-      if (outside(k, nx, ny)) break;
-      const int c = cls[static_cast<std::size_t>(ny + 1) * stride_ + 1 + nx];
+    const int o = dir ^ 1, dx = kDir[o][0], dy = kDir[o][1];
+    const std::uint8_t* q = self;
+    for (int k = 1; k <= last[o]; ++k) {
+      const int c = *(q += step[o]);
       if (c == 0) break;
       if (c != 2) continue;
-      const std::size_t j = plane_index(nx, ny);
+      const std::size_t j = plane_index(bx + k * dx, by + k * dy);
       const int ey = by_[j] - nb.b[0], eu = bu_[j] - nb.b[1], ev = bv_[j] - nb.b[2];
       const int dist = ey * ey + eu * eu + ev * ev;
       if (dist > dmax) dmax = dist, jf = j;
@@ -1353,18 +1360,30 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
 // Then it is on a mixture's ramp (an edge or a narrow gap, blurred) and is decided per pixel,
 // even inside the silhouette.
 bool Segmenter::mixed_block(int bx, int by) const noexcept {
-  auto along = [&](int x, int y) {
-    const std::size_t j = plane_index(x, y);
-    return ku_ * (bu_[j] - 128) + kv_ * (bv_[j] - 128);
-  };
-  const std::int32_t a = along(bx, by) - std::max(noise_, std::int32_t{4 << 8});
+  const std::int32_t* row = along_.data() + static_cast<std::size_t>(by) * cw_;
+  const std::int32_t a = row[bx] - std::max(noise_, std::int32_t{4 << 8});
+  const std::ptrdiff_t s = cw_;
   for (int r = 2; r <= 4; r += 2) {
-    if (bx - r >= 0 && along(bx - r, by) < a) return true;
-    if (bx + r < cw_ && along(bx + r, by) < a) return true;
-    if (by - r >= 0 && along(bx, by - r) < a) return true;
-    if (by + r < ch_ && along(bx, by + r) < a) return true;
+    if (bx - r >= 0 && row[bx - r] < a) return true;
+    if (bx + r < cw_ && row[bx + r] < a) return true;
+    if (by - r >= 0 && row[bx - r * s] < a) return true;
+    if (by + r < ch_ && row[bx + r * s] < a) return true;
   }
   return false;
+}
+
+// along_ (the chroma along the screen's direction of each block's planes) over blocks
+// [bx0, bx1] x [by0, by1] and four blocks around them, what mixed_block() reads.
+void Segmenter::make_along(int bx0, int by0, int bx1, int by1) noexcept {
+  const int x0 = std::max(bx0 - 4, 0), x1 = std::min(bx1 + 4, cw_ - 1);
+  const int y0 = std::max(by0 - 4, 0), y1 = std::min(by1 + 4, ch_ - 1);
+  for (int y = y0; y <= y1; ++y) {
+    std::int32_t* o = along_.data() + static_cast<std::size_t>(y) * cw_;
+    for (int x = x0; x <= x1; ++x) {
+      const std::size_t j = plane_index(x, y);
+      o[x] = ku_ * (bu_[j] - 128) + kv_ * (bv_[j] - 128);
+    }
+  }
 }
 
 // Full-resolution class of one pixel of block nb: its own colour (BGR) or its own luma with its
@@ -1488,7 +1507,13 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
   const std::uint8_t* cls = tmp_.data();  // the blocks' classes (classify_blocks())
   const int w = w_, h = h_;
   int area = 0, px0 = w, px1 = -1, py0 = h, py1 = -1;
-  const bool fill8 = !opt_.mix_person && !have_ignore_;
+  const bool fill8 = !have_ignore_;
+  if (opt_.mix_person) make_along(bx0, by0, bx1, by1);
+  auto mixed8 = [&](int bx, int by) {  // any of blocks bx .. bx + 7 mixed_block()
+    for (int i = 0; i < 8; ++i)
+      if (mixed_block(bx + i, by)) return true;
+    return false;
+  };
   auto kept8 = [](const std::uint8_t* q) {  // q[-1 .. 8] all kept (non-zero)
     return has_no_zero(load8(q - 1)) && has_no_zero(load8(q)) && has_no_zero(load8(q + 1));
   };
@@ -1510,7 +1535,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       // neighbours kept, and sure person.
       if (fill8 && bx + 7 <= bx1 && 2 * bx + 16 <= w && y0 + 1 < h &&
           load8(cls + static_cast<std::size_t>(by + 1) * s + 1 + bx) == 2 * kOnes &&
-          kept8(r0 + c) && kept8(r1 + c) && kept8(r2 + c)) {
+          kept8(r0 + c) && kept8(r1 + c) && kept8(r2 + c) && !(opt_.mix_person && mixed8(bx, by))) {
         std::memset(m + static_cast<std::size_t>(y0) * w + 2 * bx, 255, 16);
         std::memset(m + static_cast<std::size_t>(y0 + 1) * w + 2 * bx, 255, 16);
         area += 32;

@@ -179,6 +179,8 @@ class Segmenter {
   int win_x0_ = 0, win_y0_ = 0, win_x1_ = -1, win_y1_ = -1;  // refine()'s blocks: the far mixture search
   std::int64_t line_r2_ = 0;  // a mixture's squared distance from its line, bound (x 1)
   bool mixed_block(int bx, int by) const noexcept;
+  void make_along(int bx0, int by0, int bx1, int by1) noexcept;
+  std::vector<std::int32_t> along_;  // mix_person: per block, chroma along the screen (make_along())
   void neighbours(int bx, int by, Neighbours& nb) noexcept;
   void mix_ends(Neighbours& nb) const noexcept;
   void flat_test(Neighbours& nb) noexcept;
