@@ -50,6 +50,12 @@ AppearanceModel::AppearanceModel(const Graph& g, const AppearanceOptions& opt, s
     class_lut_[static_cast<std::size_t>(l)] = static_cast<std::uint8_t>(appearance_class(static_cast<PartLabel>(l)));
   opt_.tolerance = std::max(1, opt_.tolerance);
   opt_.head_weight = std::max(0, opt_.head_weight);
+  // learn()'s histogram bins settle at (samples a frame) x kHistOne x 2^rate_shift: keep that
+  // below 2^32.
+  opt_.rate_shift = std::clamp(opt_.rate_shift, 0, 16);
+  while (opt_.rate_shift > 0 &&
+         (static_cast<std::uint64_t>(samples_) * kHistOne << opt_.rate_shift) >= (std::uint64_t{1} << 32))
+    --opt_.rate_shift;
 #if defined(__SSE2__) && defined(__x86_64__)
   ssse3_ = cpu_has_ssse3();
 #endif
