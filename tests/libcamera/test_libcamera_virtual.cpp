@@ -650,10 +650,12 @@ TEST(VirtualCamera, DemoFramesTrackLikeOfflineTrackingOfTheJpegs) {
 // The RGB formats, converted from the NV12 samples by the virtual camera (libyuv, full-range
 // BT.601 as JPEG has it), hold the same tolerance with the silhouette alone (the options the
 // tolerance was measured with). With the colour cue (on by default since issue 9) the colours
-// under the silhouettes' edges differ too, and one node chosen differs from the offline one by
-// 31.3 degrees in one joint (measured; the silhouette alone: at most 21.1): a neighbouring pose
-// still, one graph edge from the offline node in every frame where the two differ, and the
-// nodes agree more often (92.8 % against 90.0 %). That is asserted for the default options.
+// under the silhouettes' edges differ too: the nodes chosen are one graph edge from the offline
+// ones in every frame where the two differ. Measured with the default options: 92.8 % the
+// offline node at stop 16; 88.8 % with the facing weight 0.125 and the absent-head rule while
+// the class colours were means (the contaminated skin colour made the facing cue depend on the
+// conversion); 90.0 % (288 of 320, at most 21.1 degrees apart) with median class colours.
+// That is asserted for the default options.
 TEST(VirtualCamera, DemoFramesInRgb888AndBgr888TrackLikeOfflineTracking) {
   REQUIRE_VIRTUAL_CAMERA();
   auto g = Graph::load(graph_path().string());
