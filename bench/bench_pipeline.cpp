@@ -269,12 +269,14 @@ BENCHMARK(BM_FramePipeline)
     ->Unit(benchmark::kMicrosecond);
 
 // The output pose the daemon publishes: blend_channels() over the tracker's outputs for the test
-// frames (lag 12, the default blend), one output per iteration; not part of BM_FramePipeline.
+// frames (lag 12; blend candidates, temporal half-width), one output per iteration; not part of
+// BM_FramePipeline (which includes the tracker's choice of the blend nodes).
 void BM_OutputBlend(benchmark::State& st) {
   Fixture& f = fixture();
   PipelineOptions po;
   po.tracker.lag = 12;
   po.tracker.blend = static_cast<int>(st.range(0));
+  po.tracker.temporal = static_cast<int>(st.range(1));
   FramePipeline p(f.graph, po);
   std::vector<TrackOutput> outs;
   TrackOutput o;
@@ -295,7 +297,12 @@ void BM_OutputBlend(benchmark::State& st) {
   }
   st.counters["nodes/blend"] = nodes / static_cast<double>(outs.size());
 }
-BENCHMARK(BM_OutputBlend)->ArgNames({"blend"})->Arg(8)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OutputBlend)
+    ->ArgNames({"blend", "temporal"})
+    ->Args({8, 3})
+    ->Args({8, 0})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMicrosecond);
 
 // The whole frame on other graphs ($POSEGRAPH_BENCH_GRAPHS), same frames, in the same run.
 void frame_pipeline_on(benchmark::State& st, const Graph& g, bool cues) {

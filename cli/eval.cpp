@@ -80,6 +80,8 @@ struct EvalArgs {
   bool assume_facing = false;
   int blend = TrackerOptions{}.blend;
   double blend_window = score_to_double(TrackerOptions{}.blend_window);
+  int temporal = TrackerOptions{}.temporal;
+  bool temporal_nodes = !TrackerOptions{}.temporal_candidates;
 };
 
 // One row per clip and frame.
@@ -130,6 +132,8 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.twins = !a.no_twins;
   opt.tracker.blend = a.blend;
   opt.tracker.blend_window = static_cast<Score>(std::lround(a.blend_window * kScoreOne));
+  opt.tracker.temporal = a.temporal;
+  opt.tracker.temporal_candidates = !a.temporal_nodes;
   opt.tracker.open_heading = !a.assume_facing;
   opt.trace = !a.trace.empty();
   std::string err;
@@ -161,6 +165,13 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--blend-window", a->blend_window, "... of those scoring within this of the best")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 2.0));
+  cmd->add_option("--temporal", a->temporal,
+                  "... and over this many frames before and after the committed one (at most the lag; 0: that "
+                  "frame only)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxTemporal));
+  cmd->add_flag("--temporal-nodes", a->temporal_nodes,
+                "The other frames contribute their path node, not their candidate blend");
   cmd->add_option("--trace", a->trace,
                   "Write the path's frames against the truth to this CSV (heading, error, best single node, "
                   "oracle, left/right swap)");

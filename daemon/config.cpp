@@ -151,6 +151,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& name
   tr.number("colour_weight", c.colour_weight, 0, 8);
   tr.number("turn_cost", c.turn_cost, 0, 8);
   tr.integer("blend", c.blend, 1, kMaxBlend);
+  tr.integer("temporal", c.temporal, 0, kMaxTemporal);
   tr.finish();
 
   Table mb(top.sub("modbus"), "modbus.", name, err);

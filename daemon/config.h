@@ -40,6 +40,7 @@ struct DaemonConfig {
   double colour_weight = 1.0;  // the live colour cue against heading flips (0: silhouette only)
   double turn_cost = 0.25;     // what a step that turns the heading round costs the path
   int blend = 8;               // published angles: blend of up to this many best candidates (1: the node's)
+  int temporal = 3;            // ... and over this many frames each side (at most lag; 0: the frame only)
 
   bool modbus_enabled = true;
   // [modbus]: defaults and ranges in daemon/modbus/limits.h, shared with ModbusServerConfig.

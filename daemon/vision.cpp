@@ -29,6 +29,7 @@ PipelineOptions pipeline_options(const DaemonConfig& cfg) {
   if (cfg.colour_weight == 0) po.tracker.appearance.facing_weight = 0;  // colour off: silhouette only
   po.tracker.turn_cost = static_cast<Score>(std::lround(cfg.turn_cost * kScoreOne));
   po.tracker.blend = cfg.blend;
+  po.tracker.temporal = cfg.temporal;
   po.segment.mix_person = cfg.mix_person;
   return po;
 }

@@ -68,6 +68,8 @@ TEST(DaemonConfig, WrongTypeAndRange) {
   EXPECT_NE(e.find("box.toml:4: tracking.turn_cost"), std::string::npos) << e;
   e = err_of(std::string(kMin) + "[tracking]\nblend = 9\n");
   EXPECT_NE(e.find("box.toml:4: tracking.blend: 9 is out of range 1..8"), std::string::npos) << e;
+  e = err_of(std::string(kMin) + "[tracking]\ntemporal = 7\n");
+  EXPECT_NE(e.find("box.toml:4: tracking.temporal: 7 is out of range 0..6"), std::string::npos) << e;
   e = err_of(std::string(kMin) + "[camera]\nbackend = \"v4l2\"\n");
   EXPECT_NE(e.find("box.toml:4: camera.backend: \"v4l2\" is not one of"), std::string::npos) << e;
 }

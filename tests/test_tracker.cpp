@@ -168,6 +168,7 @@ TEST(TrackerGenerated, OutputBlendsTheBestCandidatesFacingTheCommittedWay) {
   for (int blend : {1, 8}) {
     TrackerOptions to;
     to.blend = blend;
+    to.temporal = 0;  // the committed frame's candidates only (the temporal blend: tests below)
     Tracker t(g, to);
     TrackOutput o;
     int outputs = 0, blended = 0;
@@ -278,7 +279,7 @@ TEST(TrackerGenerated, EqualBlendOfTwoNodesIsTheMidpointRotation) {
 }
 
 // On clips the graph has not seen, the blended output is nearer the truth than the committed
-// nodes (with blend 1 the two are the same).
+// nodes (with blend 1 and temporal 0 the two are the same).
 TEST(TrackerGenerated, BlendedOutputIsNearerTheTruthThanTheCommittedNodes) {
   const Graph& g = generated_graph();
   double path = 0, blended = 0;
@@ -293,6 +294,7 @@ TEST(TrackerGenerated, BlendedOutputIsNearerTheTruthThanTheCommittedNodes) {
     std::printf("  %-14s path %6.1f  blended %6.1f mm\n", r->name.c_str(), r->path_mm, r->blend_mm);
     path += r->path_mm, blended += r->blend_mm;
     eo.tracker.blend = 1;
+    eo.tracker.temporal = 0;
     auto one = evaluate_clip(g, generate_motion(k, go), motion_kind_name(k), eo);
     ASSERT_TRUE(one.ok()) << one.error();
     EXPECT_NEAR(one->blend_mm, one->path_mm, 0.05);
@@ -300,31 +302,153 @@ TEST(TrackerGenerated, BlendedOutputIsNearerTheTruthThanTheCommittedNodes) {
   EXPECT_LT(blended, path);
 }
 
-TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {
+// The temporal blend (TrackerOptions::temporal): where the cue is less sharp (a body broader
+// than the graph's), blending the surrounding frames' candidates brings the output nearer the
+// truth than the committed frame's candidates alone, and still nearer than the committed nodes.
+TEST(TrackerGenerated, TemporalBlendIsNearerTheTruthThanThePerFrameBlend) {
   const Graph& g = generated_graph();
+  double path = 0, frame = 0, temporal = 0;
+  for (MotionKind k : {MotionKind::WalkInPlace, MotionKind::Squat}) {
+    GenOptions go;
+    go.seed = 83;  // not among the training seeds
+    go.seconds = 3;
+    EvalOptions eo;
+    eo.compare_full = false;
+    eo.build.girth = 1.25;
+    auto r = evaluate_clip(g, generate_motion(k, go), motion_kind_name(k), eo);
+    ASSERT_TRUE(r.ok()) << r.error();
+    eo.tracker.temporal = 0;
+    auto f = evaluate_clip(g, generate_motion(k, go), motion_kind_name(k), eo);
+    ASSERT_TRUE(f.ok()) << f.error();
+    EXPECT_EQ(f->path_mm, r->path_mm);  // the blend changes the output, not the path
+    std::printf("  %-14s path %6.1f  per-frame blend %6.1f  temporal %6.1f mm\n", r->name.c_str(), r->path_mm,
+                f->blend_mm, r->blend_mm);
+    path += r->path_mm, frame += f->blend_mm, temporal += r->blend_mm;
+  }
+  EXPECT_LT(temporal, frame);
+  EXPECT_LT(temporal, path);
+}
+
+namespace {
+// The person holds the T-pose for 10 frames, leaves for lost_frames + 2, and comes back in the
+// node whose image is least like the T-pose's (far away in the graph and in looks) for 15.
+struct LeaveAndReturn {
+  int far = 0;
+  std::vector<TrackOutput> outs;
+  std::uint64_t researches = 0;
+};
+LeaveAndReturn leave_and_return(const Graph& g, const TrackerOptions& to) {
   const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
-  // The node whose image is least like the T-pose's: far away in the graph and in looks.
+  LeaveAndReturn r;
   Matcher m(g);
   m.set_input({g.image(0), px});
-  int far = 0;
   for (int v = 1; v < g.node_count(); ++v)
-    if (m.score(v) < m.score(far)) far = v;
-  TrackerOptions to;
-  to.lag = 3;
+    if (m.score(v) < m.score(r.far)) r.far = v;
   Tracker t(g, to);
-  std::vector<TrackOutput> outs;
   TrackOutput o;
   auto push = [&](std::span<const std::uint8_t> q) {
-    if (t.push(q, o)) outs.push_back(o);
+    if (t.push(q, o)) r.outs.push_back(o);
   };
   for (int i = 0; i < 10; ++i) push({g.image(0), px});
   for (int i = 0; i < to.lost_frames + 2; ++i) push({});
-  for (int i = 0; i < 15; ++i) push({g.image(far), px});
-  while (t.flush(o)) outs.push_back(o);
+  for (int i = 0; i < 15; ++i) push({g.image(r.far), px});
+  while (t.flush(o)) r.outs.push_back(o);
+  r.researches = t.counters().researches;
+  return r;
+}
+// Hops from v to every node (-1: unreachable).
+std::vector<int> hops_from(const Graph& g, int v) {
+  const AdjacencyView adj = adjacency_of(g);
+  std::vector<int> d(static_cast<std::size_t>(g.node_count()), -1);
+  std::vector<int> queue{v};
+  d[static_cast<std::size_t>(v)] = 0;
+  for (std::size_t i = 0; i < queue.size(); ++i)
+    for (std::uint32_t u : adj.neighbours(queue[i]))
+      if (d[u] < 0) d[u] = d[static_cast<std::size_t>(queue[i])] + 1, queue.push_back(static_cast<int>(u));
+  return d;
+}
+}  // namespace
+
+// The temporal blend does not reach across a jump of the path: the person holds the T-pose,
+// leaves, and comes back in the posture least like it, which a re-search finds; no output blends
+// nodes nearer the T-pose with nodes nearer that posture, and the frames next to the jump still
+// blend their own side's frames.
+TEST(TrackerGenerated, TemporalBlendDoesNotReachAcrossAJump) {
+  const Graph& g = generated_graph();
+  TrackerOptions to;
+  to.lag = 4;
+  to.temporal = 3;
+  to.blend = 1;  // each frame its node: the blend nodes are the window's path nodes
+  const LeaveAndReturn run = leave_and_return(g, to);
+  const int far = run.far;
+  const std::vector<TrackOutput>& outs = run.outs;
+  const std::vector<int> from_t = hops_from(g, 0), from_far = hops_from(g, far);
+  ASSERT_GT(from_t[static_cast<std::size_t>(far)], 2);
+  ASSERT_EQ(outs.size(), static_cast<std::size_t>(10 + to.lost_frames + 2 + 15));
+  ASSERT_EQ(outs.back().node, static_cast<std::uint32_t>(far));
+  auto side = [&](std::uint32_t v) {
+    const int a = from_t[v], b = from_far[v];
+    return b >= 0 && (a < 0 || b < a);
+  };
+  int near_jump = 0;  // outputs with the other side's frames within the temporal window
+  for (std::size_t i = 0; i < outs.size(); ++i) {
+    const TrackOutput& x = outs[i];
+    ASSERT_GE(x.blend_count, 1);
+    ASSERT_LE(x.blend_count, 2 * to.temporal + 1);
+    for (int j = 0; j < x.blend_count; ++j)
+      EXPECT_EQ(side(x.blend_node[static_cast<std::size_t>(j)]), side(x.node)) << "frame " << x.frame << " blend " << j;
+    bool other = false;
+    for (std::size_t k = i >= 3 ? i - 3 : 0; k < std::min(outs.size(), i + 4); ++k) other |= side(outs[k].node) != side(x.node);
+    near_jump += other;
+  }
+  EXPECT_GE(near_jump, 4);
+}
+
+// At lag 0 there is no look-ahead and the temporal blend is off (a blend of past frames alone
+// would lag behind the motion): the output is the committed frame's candidate blend, exactly as
+// with temporal 0. With lag 2 it reaches 2 frames each side: at most 5 frames' nodes.
+TEST(TrackerGenerated, TemporalBlendIsOffAtLagZeroAndBoundedByTheLag) {
+  const Graph& g = generated_graph();
+  const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
+  auto run = [&](int lag, int temporal, int blend) {
+    TrackerOptions to;
+    to.lag = lag, to.temporal = temporal, to.blend = blend;
+    Tracker t(g, to);
+    std::vector<TrackOutput> outs;
+    TrackOutput o;
+    for (int i = 0; i < 40; ++i)
+      if (t.push({g.image((3 * i) % g.node_count()), px}, o)) outs.push_back(o);
+    while (t.flush(o)) outs.push_back(o);
+    return outs;
+  };
+  const auto a = run(0, 3, 8), b = run(0, 0, 8);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].blend_count, b[i].blend_count) << i;
+    for (int j = 0; j < a[i].blend_count; ++j) {
+      EXPECT_EQ(a[i].blend_node[static_cast<std::size_t>(j)], b[i].blend_node[static_cast<std::size_t>(j)]);
+      EXPECT_EQ(a[i].blend_weight[static_cast<std::size_t>(j)], b[i].blend_weight[static_cast<std::size_t>(j)]);
+    }
+  }
+  int wide = 0;
+  for (const TrackOutput& x : run(2, 3, 1)) {
+    EXPECT_LE(x.blend_count, 5);
+    wide = std::max(wide, x.blend_count);
+  }
+  EXPECT_GT(wide, 1);
+}
+
+TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {
+  const Graph& g = generated_graph();
+  TrackerOptions to;
+  to.lag = 3;
+  const LeaveAndReturn run = leave_and_return(g, to);
+  const int far = run.far;
+  const std::vector<TrackOutput>& outs = run.outs;
   ASSERT_EQ(outs.size(), static_cast<std::size_t>(10 + to.lost_frames + 2 + 15));
   EXPECT_EQ(outs[9].node, 0u);
   EXPECT_EQ(outs[12].status, TrackStatus::NoPerson);
   EXPECT_EQ(outs.back().node, static_cast<std::uint32_t>(far));
   EXPECT_EQ(outs.back().status, TrackStatus::Tracking);
-  EXPECT_GE(t.counters().researches, 1u);
+  EXPECT_GE(run.researches, 1u);
 }

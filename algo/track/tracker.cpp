@@ -61,6 +61,7 @@ void Tracker::reset(int node) noexcept {
   seeds_[0] = static_cast<std::uint32_t>(committed_);
   ends_[0] = {0, static_cast<std::uint32_t>(committed_)};
   seed_count_ = 1;
+  past_.fill(Past{});
 }
 
 // Candidates: the nodes within `hops` edges of the seeds (the previous frame's best path
@@ -198,16 +199,16 @@ bool Tracker::flush(TrackOutput& out) noexcept {
   return commit(out);
 }
 
-// The blend: the best-scoring states of the committed frame facing the committed node's way
-// (ties: lower node id), at most opt_.blend of them, those within blend_window of the best,
-// each weighing its score minus (best - blend_window).
-void Tracker::choose_blend(const Slot& s, TrackOutput& out) const noexcept {
-  out.blend_count = 1;
-  out.blend_node[0] = out.node;
-  out.blend_weight[0] = kScoreOne;
+// A frame's candidate blend: the best-scoring states of slot s facing ref's way (ties: lower
+// node id), at most opt_.blend of them, those within blend_window of the best, each weighing its
+// score minus (best - blend_window); ref alone when blending is off or there is no person.
+void Tracker::choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) const noexcept {
+  fb.count = 1;
+  fb.node[0] = ref;
+  fb.weight[0] = kScoreOne;
   const int k = std::clamp(opt_.blend, 1, kMaxBlend);
   if (k == 1 || !s.person || s.count == 0) return;
-  const std::uint8_t h = heading_[out.node];
+  const std::uint8_t h = heading_[ref];
   std::array<Scored, kMaxBlend> top{};
   int n = 0;
   auto before = [](const Scored& a, const Scored& b) { return a.score != b.score ? a.score > b.score : a.node < b.node; };
@@ -221,12 +222,97 @@ void Tracker::choose_blend(const Slot& s, TrackOutput& out) const noexcept {
   }
   if (n == 0) return;
   const Score low = top[0].score - std::max<Score>(opt_.blend_window, 1);
-  out.blend_count = 0;
+  fb.count = 0;
   for (int j = 0; j < n && top[static_cast<std::size_t>(j)].score > low; ++j) {
-    out.blend_node[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].node;
-    out.blend_weight[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].score - low;
-    ++out.blend_count;
+    fb.node[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].node;
+    fb.weight[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].score - low;
+    ++fb.count;
   }
+}
+
+bool Tracker::adjacent_or_same(std::uint32_t a, std::uint32_t b) const noexcept {
+  if (a == b) return true;
+  for (std::uint32_t u : adj_.neighbours(static_cast<int>(a)))
+    if (u == b) return true;
+  return false;
+}
+
+// The output blend of the committed frame (out.frame, out.node; `now` its candidate blend), with
+// `future` frames of the tentative path (path_[1 ..]) after it: TrackerOptions::temporal.
+void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out) noexcept {
+  const int k = std::min({std::max(opt_.temporal, 0), lag_, kMaxTemporal});
+  constexpr int kCap = kMaxBlend * (2 * kMaxTemporal + 1);
+  std::array<std::uint32_t, kCap> node{};
+  std::array<double, kCap> weight{};
+  int n = 0;
+  auto add = [&](const FrameBlend& fb, double kern) {
+    double sum = 0;
+    for (int j = 0; j < fb.count; ++j) sum += std::max<Score>(fb.weight[static_cast<std::size_t>(j)], 0);
+    if (!(sum > 0)) return;
+    for (int j = 0; j < fb.count; ++j) {
+      const std::uint32_t v = fb.node[static_cast<std::size_t>(j)];
+      const double w = kern * std::max<Score>(fb.weight[static_cast<std::size_t>(j)], 0) / sum;
+      int i = 0;
+      while (i < n && node[static_cast<std::size_t>(i)] != v) ++i;
+      if (i == n) node[static_cast<std::size_t>(n)] = v, weight[static_cast<std::size_t>(n)] = 0, ++n;
+      weight[static_cast<std::size_t>(i)] += w;
+    }
+  };
+  // Frame t + d weighs (k + 1 - |d|) / (k + 1).
+  auto kernel = [k](int d) { return static_cast<double>(k + 1 - d) / (k + 1); };
+  const std::uint8_t h = heading_[out.node];
+  const Past& prev = past_[static_cast<std::size_t>((out.frame + kMaxTemporal - 1) % kMaxTemporal)];
+  const bool continues = !out.jumped && prev.frame == out.frame - 1 && adjacent_or_same(prev.node, out.node);
+  if (k == 0) {
+    out.blend_count = now.count;
+    for (int j = 0; j < now.count; ++j)
+      out.blend_node[static_cast<std::size_t>(j)] = now.node[static_cast<std::size_t>(j)],
+      out.blend_weight[static_cast<std::size_t>(j)] = now.weight[static_cast<std::size_t>(j)];
+  } else {
+    add(now, 1.0);
+    FrameBlend fb;
+    for (int d = 1; d <= std::min(k, future); ++d) {
+      const std::uint32_t v = path_[static_cast<std::size_t>(d)];
+      if (!adjacent_or_same(path_[static_cast<std::size_t>(d - 1)], v) || HeadingCost::flipped(heading_[v], h)) break;
+      if (opt_.temporal_candidates) {
+        choose_blend(slot(d), v, fb);
+      } else {
+        fb.count = 1, fb.node[0] = v, fb.weight[0] = kScoreOne;
+      }
+      add(fb, kernel(d));
+    }
+    bool chain = continues;
+    for (int d = 1; d <= k && chain; ++d) {
+      const Past& p = past_[static_cast<std::size_t>((out.frame - d + kMaxTemporal) % kMaxTemporal)];
+      if (p.frame != out.frame - d || HeadingCost::flipped(heading_[p.node], h)) break;
+      if (opt_.temporal_candidates) {
+        add(p.blend, kernel(d));
+      } else {
+        fb.count = 1, fb.node[0] = p.node, fb.weight[0] = kScoreOne;
+        add(fb, kernel(d));
+      }
+      chain = p.continues;
+    }
+    // The heaviest first (ties: lower node id), at most kMaxOutputBlend.
+    std::array<int, kCap> order{};
+    for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+    const int keep = std::min(n, kMaxOutputBlend);
+    std::partial_sort(order.begin(), order.begin() + keep, order.begin() + n, [&](int a, int b) {
+      const double wa = weight[static_cast<std::size_t>(a)], wb = weight[static_cast<std::size_t>(b)];
+      return wa != wb ? wa > wb : node[static_cast<std::size_t>(a)] < node[static_cast<std::size_t>(b)];
+    });
+    out.blend_count = keep;
+    for (int i = 0; i < keep; ++i) {
+      const std::size_t o = static_cast<std::size_t>(order[static_cast<std::size_t>(i)]);
+      out.blend_node[static_cast<std::size_t>(i)] = node[o];
+      out.blend_weight[static_cast<std::size_t>(i)] = std::max<Score>(1, static_cast<Score>(std::lround(weight[o] * kScoreOne)));
+    }
+  }
+  Past& self = past_[static_cast<std::size_t>(out.frame % kMaxTemporal)];
+  self.frame = out.frame;
+  self.node = out.node;
+  self.continues = continues;
+  self.blend = now;
 }
 
 namespace {
@@ -278,12 +364,12 @@ std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, cons
 
 void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) noexcept {
   const Skeleton& sk = g.skeleton();
-  const int nb = std::clamp(o.blend_count, 0, kMaxBlend);
+  const int nb = std::clamp(o.blend_count, 0, kMaxOutputBlend);
   const std::uint32_t first = nb > 0 ? o.blend_node[0] : o.node;
   const auto base = g.channels(static_cast<int>(first));
   const std::size_t nc = std::min(out.size(), base.size());
   double wsum = 0;
-  std::array<double, kMaxBlend> w{};
+  std::array<double, kMaxOutputBlend> w{};
   for (int j = 0; j < nb; ++j) wsum += w[static_cast<std::size_t>(j)] = std::max<Score>(o.blend_weight[static_cast<std::size_t>(j)], 0);
   for (std::size_t c = 0; c < nc; ++c) out[c] = base[c];
   if (nb <= 1 || wsum <= 0) return;
@@ -378,7 +464,9 @@ bool Tracker::commit(TrackOutput& out) noexcept {
     keep_best_seeds(lastf.count);
   }
   out.node = static_cast<std::uint32_t>(committed_);
-  choose_blend(first, out);
+  FrameBlend now;
+  choose_blend(first, out.node, now);
+  temporal_blend(now, r.valid ? filled_ - 1 : 0, out);
   out.score = 0;
   for (int i = 0; i < first.count; ++i)
     if (first.states[static_cast<std::size_t>(i)].node == out.node) out.score = first.ncc[static_cast<std::size_t>(i)];

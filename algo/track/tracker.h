@@ -65,9 +65,31 @@ struct TrackerOptions {
   // 73.4. 0.05 because 0.1 makes the generated test clips (a sharp cue) worse than the committed
   // nodes (walk 23.4 -> 28.7 mm), 0.05 does not (24.5, squat 22.6 -> 20.3).
   Score blend_window = kScoreOne / 20;
+  // The temporal output blend: the published pose of frame t is also blended over the frames
+  // t - k .. t + k, k = min(temporal, lag) (the look-ahead window holds t + 1 .. t + lag, so it
+  // costs no latency; at lag 0 there is no future and the temporal blend is off, as a blend of
+  // past frames alone would lag behind the motion). Frame t + d weighs (k + 1 - |d|) / (k + 1)
+  // (a triangular kernel), shared among its nodes: past frames their candidate blend as
+  // committed, later frames the candidates facing the tentative path's node's way
+  // (temporal_candidates) or that node alone. A frame counts only while the path is continuous
+  // from t to it (each step the same or an adjacent node: no restart, no re-search jump) and
+  // its node faces the committed node's way (no blending across a turn). At most kMaxTemporal;
+  // 0: the committed frame only. The committed node jitters more than the truth moves (held-out
+  // 25.4 mm a frame against 19.2, posture6), and neighbouring frames' candidates sample the same
+  // ambiguity afresh. Tuning split (blend_mm recorded / away / turn; k 0: 72.7 / 75.6 / 77.4):
+  // k 2: 70.0 / 72.8 / 74.4, 3: 69.2 / 71.9 / 73.4, 5: 68.1 / 70.7 / 72.2, 6: 67.8 / 70.3 /
+  // 71.8; path nodes alone (k 3) 73.3 / 75.7 / 75.8. 3 because wider ones make the generated
+  // test walk (fast, a sharp cue) worse than the per-frame blend (24.4 mm; k 3: 23.8, k 4: 24.3,
+  // k 6: 26.5).
+  int temporal = 3;
+  bool temporal_candidates = true;  // other frames contribute their candidate blend, else their node
 };
 
 inline constexpr int kMaxBlend = 8;
+inline constexpr int kMaxTemporal = 6;
+// Nodes of an output blend: the committed frame's candidates and, with the temporal blend, the
+// surrounding frames' (equal nodes merged; the heaviest kept).
+inline constexpr int kMaxOutputBlend = 32;
 
 struct TrackOutput {
   std::int64_t frame = -1;  // input frame index this output is for
@@ -79,8 +101,8 @@ struct TrackOutput {
   // weights, best-scoring first (blend_channels); one node, `node`, when blending is off or the
   // frame had no person.
   int blend_count = 0;
-  std::array<std::uint32_t, kMaxBlend> blend_node{};
-  std::array<Score, kMaxBlend> blend_weight{};
+  std::array<std::uint32_t, kMaxOutputBlend> blend_node{};
+  std::array<Score, kMaxOutputBlend> blend_weight{};
 };
 
 // The blended joint angles of `o` (TrackOutput::blend_*) into `out` (the graph skeleton's
@@ -134,7 +156,22 @@ class Tracker {
   void candidates_for_new_frame(bool all) noexcept;
   bool commit(TrackOutput& out) noexcept;
   void keep_best_seeds(int k) noexcept;
-  void choose_blend(const Slot& s, TrackOutput& out) const noexcept;
+  // One frame's candidate blend (choose_blend), weights summing to about kScoreOne.
+  struct FrameBlend {
+    int count = 0;
+    std::array<std::uint32_t, kMaxBlend> node{};
+    std::array<Score, kMaxBlend> weight{};
+  };
+  // A committed frame, for the temporal blend of the frames after it.
+  struct Past {
+    std::int64_t frame = -1;
+    std::uint32_t node = 0;
+    bool continues = false;  // its node is the previous committed node's or adjacent to it
+    FrameBlend blend;
+  };
+  void choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) const noexcept;
+  void temporal_blend(const FrameBlend& now, int future, TrackOutput& out) noexcept;
+  bool adjacent_or_same(std::uint32_t a, std::uint32_t b) const noexcept;
 
   const Graph& g_;
   TrackerOptions opt_;
@@ -160,6 +197,7 @@ class Tracker {
   std::vector<std::int64_t> view_ids_;  // the window's frame numbers (PathSelector's ids)
   std::vector<std::uint32_t> path_;
   std::vector<std::pair<std::int64_t, std::uint32_t>> ends_;
+  std::array<Past, kMaxTemporal> past_{};  // the last committed frames, by frame modulo kMaxTemporal
   TrackerCounters counters_;
 };
 
