@@ -52,6 +52,46 @@ std::vector<std::uint8_t> random_samples(int samples, double covered, std::mt199
   return v;
 }
 
+// Hand-drawn scenes at the colour grid (kColourStep): part labels of `nodes` postures and one
+// live frame of sample colours, painted a rectangle at a time (x0 <= x < x1, y0 <= y < y1).
+struct Scene {
+  CanonicalSize size;
+  GraphContents c;
+  int gw, samples;
+  std::vector<std::uint8_t> live;
+  Scene(int nodes, CanonicalSize s)
+      : size(s), c(test::small_contents(nodes, s)), gw(s.width / kColourStep), samples(colour_sample_count(s)),
+        live(static_cast<std::size_t>(4 * samples), 0) {
+    c.parts.assign(static_cast<std::size_t>(nodes * samples), static_cast<std::uint8_t>(PartLabel::None));
+    for (int i = 0; i < nodes; ++i)
+      for (int k = 0; k < 2; ++k) c.twins.push_back(static_cast<std::uint32_t>(i ^ 1));
+  }
+  // Labels: `label(x, y)` over the rectangle of `node`.
+  template <class F>
+  void label(int node, int x0, int x1, int y0, int y1, F label) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x)
+        c.parts[static_cast<std::size_t>(node * samples + y * gw + x)] = static_cast<std::uint8_t>(label(x, y));
+  }
+  void label(int node, int x0, int x1, int y0, int y1, PartLabel l) {
+    label(node, x0, x1, y0, y1, [l](int, int) { return l; });
+  }
+  // The live frame: colour `colour(x, y)` (covered) over the rectangle.
+  template <class F>
+  void see(int x0, int x1, int y0, int y1, F colour) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const std::array<std::uint8_t, 3> col = colour(x, y);
+        std::uint8_t* p = live.data() + 4 * (y * gw + x);
+        std::copy(col.begin(), col.end(), p);
+        p[3] = 1;
+      }
+  }
+  void see(int x0, int x1, int y0, int y1, const std::array<std::uint8_t, 3>& col) {
+    see(x0, x1, y0, y1, [&col](int, int) { return col; });
+  }
+};
+
 }  // namespace
 
 TEST(Appearance, PenaltyIsVectorisedWhereItCanBe) {
@@ -117,39 +157,21 @@ TEST(Appearance, ANodeShowingNoHeadDoesNotBeatAHeadThatMatches) {
   // but for one face sample that reads hair. The facing cue alone (colour weight 0) must rank the
   // matching head first and the head facing away last; without AppearanceOptions::absent_head the
   // node without a head pays nothing and comes first (held-out 02_05, issue 9).
-  const CanonicalSize size{32, 48};
-  GraphContents c = test::small_contents(4, size);
-  const int gw = size.width / kColourStep, samples = colour_sample_count(size);
-  ASSERT_EQ(samples, gw * (size.height / kColourStep));
-  c.parts.assign(static_cast<std::size_t>(4 * samples), static_cast<std::uint8_t>(PartLabel::None));
-  std::vector<std::uint8_t> live(static_cast<std::size_t>(4 * samples), 0);
+  Scene sc(4, {32, 48});
+  ASSERT_EQ(sc.samples, sc.gw * (sc.size.height / kColourStep));
   const std::array<std::uint8_t, 3> hair{40, 128, 128}, skin{150, 110, 150}, shirt{90, 190, 70};
-  auto set = [&](int node, int x, int y, PartLabel l) {
-    c.parts[static_cast<std::size_t>(node * samples + y * gw + x)] = static_cast<std::uint8_t>(l);
-  };
-  auto see = [&](int x, int y, const std::array<std::uint8_t, 3>& col) {
-    std::uint8_t* p = live.data() + 4 * (y * gw + x);
-    std::copy(col.begin(), col.end(), p);
-    p[3] = 1;
-  };
   for (int node = 0; node < 4; ++node) {
-    for (int y = 0; y < 4; ++y)
-      for (int x = 6; x < 10; ++x)
-        set(node, x, y, node >= 2 ? PartLabel::Torso : y == 0 || node == 1 ? PartLabel::Hair : PartLabel::Face);
-    for (int y = 4; y < 16; ++y)
-      for (int x = 4; x < 12; ++x) set(node, x, y, PartLabel::Torso);
-    for (int y = 8; y < 12; ++y)
-      for (int x = 0; x < 4; ++x) set(node, x, y, PartLabel::ForeArmL);
+    sc.label(node, 6, 10, 0, 4, [node](int, int y) {
+      return node >= 2 ? PartLabel::Torso : y == 0 || node == 1 ? PartLabel::Hair : PartLabel::Face;
+    });
+    sc.label(node, 4, 12, 4, 16, PartLabel::Torso);
+    sc.label(node, 0, 4, 8, 12, PartLabel::ForeArmL);
   }
-  for (int i = 0; i < 4; ++i)
-    for (int k = 0; k < 2; ++k) c.twins.push_back(static_cast<std::uint32_t>(i ^ 1));
-  for (int y = 0; y < 4; ++y)
-    for (int x = 6; x < 10; ++x) see(x, y, y == 0 || (y == 1 && x == 6) ? hair : skin);
-  for (int y = 4; y < 16; ++y)
-    for (int x = 4; x < 12; ++x) see(x, y, shirt);
-  for (int y = 8; y < 12; ++y)
-    for (int x = 0; x < 4; ++x) see(x, y, skin);
-  auto g = make_graph(c);
+  sc.see(6, 10, 0, 4, [&](int x, int y) { return y == 0 || (y == 1 && x == 6) ? hair : skin; });
+  sc.see(4, 12, 4, 16, shirt);
+  sc.see(0, 4, 8, 12, skin);
+  const std::vector<std::uint8_t>& live = sc.live;
+  auto g = make_graph(sc.c);
   ASSERT_TRUE(g.ok()) << g.error();
   const std::vector<std::uint8_t> heading{0, 128, 0, 128};
   AppearanceOptions o;
@@ -172,45 +194,23 @@ TEST(Appearance, AThinPartShowingItsNeighbourDoesNotMoveItsColour) {
   // sleeve 168/159/133). A mean of the forearm's samples moves a quarter of the way to the sleeve
   // (Cb 117) and the face then reads hair, so the facing cue turns a person facing the camera
   // round (01_01, issue 9, heading7 note); the median of the samples stays the skin.
-  const CanonicalSize size{32, 48};
-  GraphContents c = test::small_contents(2, size);
-  const int gw = size.width / kColourStep, samples = colour_sample_count(size);
-  c.parts.assign(static_cast<std::size_t>(2 * samples), static_cast<std::uint8_t>(PartLabel::None));
   const std::array<std::uint8_t, 3> hair{69, 106, 165}, skin{105, 103, 160}, shirt{168, 159, 133},
       sleeve{168, 159, 133};
-  auto set = [&](int node, int x, int y, PartLabel l) {
-    c.parts[static_cast<std::size_t>(node * samples + y * gw + x)] = static_cast<std::uint8_t>(l);
-  };
+  Scene sc(2, {32, 48});
   for (int node = 0; node < 2; ++node) {
-    for (int y = 0; y < 4; ++y)
-      for (int x = 6; x < 10; ++x) set(node, x, y, y == 0 || node == 1 ? PartLabel::Hair : PartLabel::Face);
-    for (int y = 4; y < 16; ++y)
-      for (int x = 4; x < 12; ++x) set(node, x, y, PartLabel::Torso);
-    for (int y = 4; y < 8; ++y)
-      for (int x = 0; x < 4; ++x) set(node, x, y, PartLabel::UpperArmL);
-    for (int y = 8; y < 12; ++y)
-      for (int x = 0; x < 2; ++x) set(node, x, y, PartLabel::ForeArmL);
+    sc.label(node, 6, 10, 0, 4, [node](int, int y) { return y == 0 || node == 1 ? PartLabel::Hair : PartLabel::Face; });
+    sc.label(node, 4, 12, 4, 16, PartLabel::Torso);
+    sc.label(node, 0, 4, 4, 8, PartLabel::UpperArmL);
+    sc.label(node, 0, 2, 8, 12, PartLabel::ForeArmL);
   }
-  for (int i = 0; i < 2; ++i)
-    for (int k = 0; k < 2; ++k) c.twins.push_back(static_cast<std::uint32_t>(i ^ 1));
   auto frame = [&](bool off) {
-    std::vector<std::uint8_t> live(static_cast<std::size_t>(4 * samples), 0);
-    auto see = [&](int x, int y, const std::array<std::uint8_t, 3>& col) {
-      std::uint8_t* p = live.data() + 4 * (y * gw + x);
-      std::copy(col.begin(), col.end(), p);
-      p[3] = 1;
-    };
-    for (int y = 0; y < 4; ++y)
-      for (int x = 6; x < 10; ++x) see(x, y, y == 0 ? hair : skin);
-    for (int y = 4; y < 16; ++y)
-      for (int x = 4; x < 12; ++x) see(x, y, shirt);
-    for (int y = 4; y < 8; ++y)
-      for (int x = 0; x < 4; ++x) see(x, y, sleeve);
-    for (int y = 8; y < 12; ++y)
-      for (int x = 0; x < 2; ++x) see(x, y, off && y < 11 ? sleeve : skin);
-    return live;
+    sc.see(6, 10, 0, 4, [&](int, int y) { return y == 0 ? hair : skin; });
+    sc.see(4, 12, 4, 16, shirt);
+    sc.see(0, 4, 4, 8, sleeve);
+    sc.see(0, 2, 8, 12, [&](int, int y) { return off && y < 11 ? sleeve : skin; });
+    return sc.live;
   };
-  auto g = make_graph(c);
+  auto g = make_graph(sc.c);
   ASSERT_TRUE(g.ok()) << g.error();
   const std::vector<std::uint8_t> heading{0, 128};
   AppearanceOptions o;
