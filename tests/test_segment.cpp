@@ -553,6 +553,35 @@ TEST(Segment, KeyClassesEqualTheScalarForm) {
   for (long c : counts) EXPECT_GT(c, 100000);  // every class is compared
 }
 
+TEST(Segment, NearestOfNineEqualsTheScalarForm) {
+#if defined(__SSE2__)
+  EXPECT_STREQ(nearest_of_nine_form(), "sse2");
+#elif defined(__aarch64__)
+  EXPECT_STREQ(nearest_of_nine_form(), "neon");
+#else
+  EXPECT_STREQ(nearest_of_nine_form(), "scalar");
+#endif
+  // Random lumas near the pixel's (many ties: the first entry must win, as in the scalar
+  // loop), over the whole range and at its ends, with pixel_class()'s distance terms (0..3)
+  // and with larger ones.
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> any(0, 255), off(-4, 4), small(0, 3), spread(0, 255), pick(0, 3);
+  long per_entry[9] = {};
+  for (int t = 0; t < 2000000; ++t) {
+    const int mode = pick(rng);
+    const int yy = mode == 3 ? (t & 1 ? 255 : 0) : any(rng);
+    std::int16_t y[9], near[9];
+    for (int i = 0; i < 9; ++i) {
+      y[i] = static_cast<std::int16_t>(mode == 0 ? any(rng) : std::clamp(yy + off(rng), 0, 255));
+      near[i] = static_cast<std::int16_t>(mode == 2 ? spread(rng) : small(rng));
+    }
+    const int s = nearest_of_nine_scalar(y, near, yy);
+    ASSERT_EQ(nearest_of_nine(y, near, yy), s) << "case " << t;
+    ++per_entry[s];
+  }
+  for (long c : per_entry) EXPECT_GT(c, 10000);  // every entry is chosen often
+}
+
 TEST(Segment, ThinLimbsSurviveTheCoarseSample) {
   // A torso with 3-pixel fingers (vertical) and forearms (horizontal), one at every phase of the
   // 4-pixel cells whose one sample block decides a whole cell when it and its neighbours agree:

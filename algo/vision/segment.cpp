@@ -6,6 +6,8 @@
 #include <cstring>
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
 #endif
 
 #include "algo/vision/plate.h"
@@ -240,6 +242,47 @@ void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t*
   key_classes_scalar(k, ry, ru, rv, n, o);
 }
 const char* key_classes_form() noexcept { return "scalar"; }
+#endif
+
+int nearest_of_nine_scalar(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  int best = 1 << 30, bn = 0;
+  for (int i = 0; i < 9; ++i) {
+    const int d = std::abs(y[i] - yy) + near[i];
+    if (d < best) best = d, bn = i;
+  }
+  return bn;
+}
+
+// Entries 0..7 in one register as keys (d << 4 | i): their minimum is the least d, the first on
+// ties (keys < 2^13, so signed 16-bit lanes hold them); entry 8 is compared after them.
+#if defined(__SSE2__)
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(y));
+  const __m128i q = _mm_set1_epi16(static_cast<std::int16_t>(yy));
+  const __m128i d = _mm_add_epi16(_mm_max_epi16(_mm_sub_epi16(v, q), _mm_sub_epi16(q, v)),
+                                  _mm_loadu_si128(reinterpret_cast<const __m128i*>(near)));
+  __m128i key = _mm_or_si128(_mm_slli_epi16(d, 4), _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7));
+  key = _mm_min_epi16(key, _mm_shuffle_epi32(key, _MM_SHUFFLE(1, 0, 3, 2)));
+  key = _mm_min_epi16(key, _mm_shuffle_epi32(key, _MM_SHUFFLE(2, 3, 0, 1)));
+  key = _mm_min_epi16(key, _mm_shufflelo_epi16(key, _MM_SHUFFLE(2, 3, 0, 1)));
+  const int k8 = ((std::abs(y[8] - yy) + near[8]) << 4) | 8;
+  return std::min(_mm_cvtsi128_si32(key) & 0xffff, k8) & 15;
+}
+const char* nearest_of_nine_form() noexcept { return "sse2"; }
+#elif defined(__aarch64__)
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  static constexpr std::int16_t kLane[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  const int16x8_t d = vaddq_s16(vabdq_s16(vld1q_s16(y), vdupq_n_s16(static_cast<std::int16_t>(yy))), vld1q_s16(near));
+  const int16x8_t key = vorrq_s16(vshlq_n_s16(d, 4), vld1q_s16(kLane));
+  const int k8 = ((std::abs(y[8] - yy) + near[8]) << 4) | 8;
+  return std::min(static_cast<int>(vminvq_s16(key)), k8) & 15;
+}
+const char* nearest_of_nine_form() noexcept { return "neon"; }
+#else
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  return nearest_of_nine_scalar(y, near, yy);
+}
+const char* nearest_of_nine_form() noexcept { return "scalar"; }
 #endif
 
 const char* segment_status_name(SegmentStatus s) {
@@ -1301,7 +1344,7 @@ void Segmenter::flat_test(Neighbours& nb) noexcept {
   nb.flat_done = true;
   std::int32_t lo = nb.along[0], hi = nb.along[0], ylo = nb.y[0], yhi = nb.y[0];
   for (int i = 1; i < nb.n; ++i)
-    lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min(ylo, nb.y[i]), yhi = std::max(yhi, nb.y[i]);
+    lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min<std::int32_t>(ylo, nb.y[i]), yhi = std::max<std::int32_t>(yhi, nb.y[i]);
   nb.flat = hi - lo <= flat_span_ && (yhi - ylo) * 256 <= flat_span_;
   if (nb.flat) nb.mix = false, nb.mix_done = true;
 }
@@ -1417,19 +1460,24 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
       // The distance term (|2 (bx + dx) - x| + |2 (by + dy) - y|) / 2 of the neighbour at (dx, dy)
       // for the pixel's place (x, y) in its block.
       static constexpr auto kNear = [] {
-        std::array<std::array<std::uint8_t, 9>, 4> t{};
+        std::array<std::array<std::int16_t, 9>, 4> t{};
         for (int p = 0; p < 4; ++p)
           for (int q = 0; q < 9; ++q) {
             const int ex = 2 * (q % 3 - 1) - (p & 1), ey = 2 * (q / 3 - 1) - (p >> 1);
-            t[p][q] = static_cast<std::uint8_t>(((ex < 0 ? -ex : ex) + (ey < 0 ? -ey : ey)) / 2);
+            t[p][q] = static_cast<std::int16_t>(((ex < 0 ? -ex : ex) + (ey < 0 ? -ey : ey)) / 2);
           }
         return t;
       }();
-      const std::uint8_t* near = kNear[static_cast<std::size_t>(((y - 2 * nb.by) << 1) | (x - 2 * nb.bx))].data();
-      int best = 1 << 30, bn = -1;
-      for (int i = 0; i < nb.n; ++i) {
-        const int d = std::abs(nb.y[i] - yy) + near[nb.pos[i]];
-        if (d < best) best = d, bn = i;
+      const std::int16_t* near = kNear[static_cast<std::size_t>(((y - 2 * nb.by) << 1) | (x - 2 * nb.bx))].data();
+      int bn = -1;
+      if (nb.n == 9) {  // away from the frame's border: entry i is at place i
+        bn = nearest_of_nine(nb.y, near, yy);
+      } else {
+        int best = 1 << 30;
+        for (int i = 0; i < nb.n; ++i) {
+          const int d = std::abs(nb.y[i] - yy) + near[nb.pos[i]];
+          if (d < best) best = d, bn = i;
+        }
       }
       const std::size_t bj = bn < 0 ? bi : nb.j[bn];
       if (yuv) uu = bu_[bj], vv = bv_[bj];

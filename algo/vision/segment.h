@@ -157,7 +157,7 @@ class Segmenter {
     int bx, by, n;  // n < 0: the entries are not made yet (neighbours() makes them)
     std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
     std::size_t j[9];
-    int y[9];                // mean luma
+    std::int16_t y[9];       // mean luma
     std::uint8_t pos[9];     // place around the block: 3 (dy + 1) + dx + 1
     std::int32_t along[9];   // the key's chroma terms (key_class() without the luma tests)
     std::uint8_t hue[9];     // bit 0: hue far off (person), 1: hue and length of a screen, 2: leans
@@ -255,6 +255,14 @@ void key_classes(const KeyConsts& k, const std::uint8_t* y, const std::uint8_t* 
 void key_classes_scalar(const KeyConsts& k, const std::uint8_t* y, const std::uint8_t* u, const std::uint8_t* v, int n,
                         std::uint8_t* out) noexcept;
 const char* key_classes_form() noexcept;
+
+// pixel_class()'s chroma choice on an edge: the entry i of nine (a block and its eight
+// neighbours, row by row) with the least |y[i] - yy| + near[i], the first one on ties (y, yy:
+// luma 0..255; near: the distance term, 0..255). nearest_of_nine() is SSE2 or NEON where the
+// build has it (nearest_of_nine_form() says which), the same index as nearest_of_nine_scalar().
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept;
+int nearest_of_nine_scalar(const std::int16_t* y, const std::int16_t* near, int yy) noexcept;
+const char* nearest_of_nine_form() noexcept;
 
 // Bounding box of the non-zero pixels of a mask (empty if none).
 Rect mask_bounds(const Image8& mask);
