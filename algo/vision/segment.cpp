@@ -1324,10 +1324,21 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
     nb.hue[i] = static_cast<std::uint8_t>(packed & 7);
   };
   if (bx > 0 && by > 0 && bx < cw_ - 1 && by < ch_ - 1) {  // all nine: no bounds tests, the same order
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) put(3 * dy + dx + 4, bx + dx, by + dy);
+    if (nb.made_by == by && nb.made_bx == bx - 1) {  // the left block's columns 1, 2 are columns 0, 1 here
+      for (int i = 0; i < 9; i += 3) {
+        for (int c = 0; c < 2; ++c)
+          nb.j[i + c] = nb.j[i + c + 1], nb.y[i + c] = nb.y[i + c + 1], nb.along[i + c] = nb.along[i + c + 1],
+                   nb.hue[i + c] = nb.hue[i + c + 1];
+        put(i + 2, bx + 1, by + i / 3 - 1);
+      }
+    } else {
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) put(3 * dy + dx + 4, bx + dx, by + dy);
+    }
     nb.n = 9;
+    nb.made_bx = bx, nb.made_by = by;
   } else {
+    nb.made_bx = nb.made_by = -2;
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = bx + dx, ny = by + dy;

@@ -155,6 +155,9 @@ class Segmenter {
   std::int32_t holes(std::int32_t nk, const Box& box, int max_hole) noexcept;
   struct Neighbours {
     int bx, by, n;  // n < 0: the entries are not made yet (neighbours() makes them)
+    // The block whose nine entries (n == 9) j .. hue still hold: the next block to its right
+    // takes six of them over (neighbours()). -2: none.
+    int made_bx = -2, made_by = -2;
     std::size_t bi, bo;  // the block's planes (its own or its cell's sample) and its own index
     std::size_t j[9];
     std::int16_t y[9];       // mean luma
