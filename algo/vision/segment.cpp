@@ -688,18 +688,24 @@ void Segmenter::estimate_screen() noexcept {
   dark_share_ = total ? static_cast<double>(dark) / total : 1.0;
   bright_share_ = total ? static_cast<double>(bright) / total : 0.0;
   if (ns < 16) return;
+  // The bin whose 3x3 sum (bins outside the histogram count 0) is largest, the first in row
+  // order on ties: sums of three along each row, then of three of those down each column.
   int best = -1, best_sum = 0, all = 0;
-  for (int i = 0; i < kHistBins; ++i)
+  std::int32_t row3[kHistBins * kHistBins];
+  for (int i = 0; i < kHistBins; ++i) {
+    const std::uint16_t* h = hist_.data() + i * kHistBins;
+    std::int32_t* r = row3 + i * kHistBins;
+    r[0] = h[0] + h[1], r[kHistBins - 1] = h[kHistBins - 2] + h[kHistBins - 1];
+    for (int j = 1; j < kHistBins - 1; ++j) r[j] = h[j - 1] + h[j] + h[j + 1];
+    for (int j = 0; j < kHistBins; ++j) all += h[j];
+  }
+  for (int i = 0; i < kHistBins; ++i) {
+    const std::int32_t* r = row3 + i * kHistBins;
     for (int j = 0; j < kHistBins; ++j) {
-      all += hist_[i * kHistBins + j];
-      int sum = 0;
-      for (int di = -1; di <= 1; ++di)
-        for (int dj = -1; dj <= 1; ++dj) {
-          const int a = i + di, b = j + dj;
-          if (a >= 0 && b >= 0 && a < kHistBins && b < kHistBins) sum += hist_[a * kHistBins + b];
-        }
+      const int sum = r[j] + (i > 0 ? r[j - kHistBins] : 0) + (i < kHistBins - 1 ? r[j + kHistBins] : 0);
       if (sum > best_sum) best_sum = sum, best = i * kHistBins + j;
     }
+  }
   if (best < 0 || all == 0) return;
   const int bu = best / kHistBins, bv = best % kHistBins;
   long su = 0, sv = 0, sy = 0;
