@@ -6,6 +6,8 @@
 #include <cstring>
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
 #endif
 
 #include "algo/vision/plate.h"
@@ -240,6 +242,47 @@ void key_classes(const KeyConsts& k, const std::uint8_t* ry, const std::uint8_t*
   key_classes_scalar(k, ry, ru, rv, n, o);
 }
 const char* key_classes_form() noexcept { return "scalar"; }
+#endif
+
+int nearest_of_nine_scalar(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  int best = 1 << 30, bn = 0;
+  for (int i = 0; i < 9; ++i) {
+    const int d = std::abs(y[i] - yy) + near[i];
+    if (d < best) best = d, bn = i;
+  }
+  return bn;
+}
+
+// Entries 0..7 in one register as keys (d << 4 | i): their minimum is the least d, the first on
+// ties (keys < 2^13, so signed 16-bit lanes hold them); entry 8 is compared after them.
+#if defined(__SSE2__)
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(y));
+  const __m128i q = _mm_set1_epi16(static_cast<std::int16_t>(yy));
+  const __m128i d = _mm_add_epi16(_mm_max_epi16(_mm_sub_epi16(v, q), _mm_sub_epi16(q, v)),
+                                  _mm_loadu_si128(reinterpret_cast<const __m128i*>(near)));
+  __m128i key = _mm_or_si128(_mm_slli_epi16(d, 4), _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7));
+  key = _mm_min_epi16(key, _mm_shuffle_epi32(key, _MM_SHUFFLE(1, 0, 3, 2)));
+  key = _mm_min_epi16(key, _mm_shuffle_epi32(key, _MM_SHUFFLE(2, 3, 0, 1)));
+  key = _mm_min_epi16(key, _mm_shufflelo_epi16(key, _MM_SHUFFLE(2, 3, 0, 1)));
+  const int k8 = ((std::abs(y[8] - yy) + near[8]) << 4) | 8;
+  return std::min(_mm_cvtsi128_si32(key) & 0xffff, k8) & 15;
+}
+const char* nearest_of_nine_form() noexcept { return "sse2"; }
+#elif defined(__aarch64__)
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  static constexpr std::int16_t kLane[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  const int16x8_t d = vaddq_s16(vabdq_s16(vld1q_s16(y), vdupq_n_s16(static_cast<std::int16_t>(yy))), vld1q_s16(near));
+  const int16x8_t key = vorrq_s16(vshlq_n_s16(d, 4), vld1q_s16(kLane));
+  const int k8 = ((std::abs(y[8] - yy) + near[8]) << 4) | 8;
+  return std::min(static_cast<int>(vminvq_s16(key)), k8) & 15;
+}
+const char* nearest_of_nine_form() noexcept { return "neon"; }
+#else
+int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept {
+  return nearest_of_nine_scalar(y, near, yy);
+}
+const char* nearest_of_nine_form() noexcept { return "scalar"; }
 #endif
 
 const char* segment_status_name(SegmentStatus s) {
@@ -645,18 +688,24 @@ void Segmenter::estimate_screen() noexcept {
   dark_share_ = total ? static_cast<double>(dark) / total : 1.0;
   bright_share_ = total ? static_cast<double>(bright) / total : 0.0;
   if (ns < 16) return;
+  // The bin whose 3x3 sum (bins outside the histogram count 0) is largest, the first in row
+  // order on ties: sums of three along each row, then of three of those down each column.
   int best = -1, best_sum = 0, all = 0;
-  for (int i = 0; i < kHistBins; ++i)
+  std::int32_t row3[kHistBins * kHistBins];
+  for (int i = 0; i < kHistBins; ++i) {
+    const std::uint16_t* h = hist_.data() + i * kHistBins;
+    std::int32_t* r = row3 + i * kHistBins;
+    r[0] = h[0] + h[1], r[kHistBins - 1] = h[kHistBins - 2] + h[kHistBins - 1];
+    for (int j = 1; j < kHistBins - 1; ++j) r[j] = h[j - 1] + h[j] + h[j + 1];
+    for (int j = 0; j < kHistBins; ++j) all += h[j];
+  }
+  for (int i = 0; i < kHistBins; ++i) {
+    const std::int32_t* r = row3 + i * kHistBins;
     for (int j = 0; j < kHistBins; ++j) {
-      all += hist_[i * kHistBins + j];
-      int sum = 0;
-      for (int di = -1; di <= 1; ++di)
-        for (int dj = -1; dj <= 1; ++dj) {
-          const int a = i + di, b = j + dj;
-          if (a >= 0 && b >= 0 && a < kHistBins && b < kHistBins) sum += hist_[a * kHistBins + b];
-        }
+      const int sum = r[j] + (i > 0 ? r[j - kHistBins] : 0) + (i < kHistBins - 1 ? r[j + kHistBins] : 0);
       if (sum > best_sum) best_sum = sum, best = i * kHistBins + j;
     }
+  }
   if (best < 0 || all == 0) return;
   const int bu = best / kHistBins, bv = best % kHistBins;
   long su = 0, sv = 0, sy = 0;
@@ -1281,10 +1330,21 @@ void Segmenter::neighbours(int bx, int by, Neighbours& nb) noexcept {
     nb.hue[i] = static_cast<std::uint8_t>(packed & 7);
   };
   if (bx > 0 && by > 0 && bx < cw_ - 1 && by < ch_ - 1) {  // all nine: no bounds tests, the same order
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) put(3 * dy + dx + 4, bx + dx, by + dy);
+    if (nb.made_by == by && nb.made_bx == bx - 1) {  // the left block's columns 1, 2 are columns 0, 1 here
+      for (int i = 0; i < 9; i += 3) {
+        for (int c = 0; c < 2; ++c)
+          nb.j[i + c] = nb.j[i + c + 1], nb.y[i + c] = nb.y[i + c + 1], nb.along[i + c] = nb.along[i + c + 1],
+                   nb.hue[i + c] = nb.hue[i + c + 1];
+        put(i + 2, bx + 1, by + i / 3 - 1);
+      }
+    } else {
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) put(3 * dy + dx + 4, bx + dx, by + dy);
+    }
     nb.n = 9;
+    nb.made_bx = bx, nb.made_by = by;
   } else {
+    nb.made_bx = nb.made_by = -2;
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const int nx = bx + dx, ny = by + dy;
@@ -1301,7 +1361,7 @@ void Segmenter::flat_test(Neighbours& nb) noexcept {
   nb.flat_done = true;
   std::int32_t lo = nb.along[0], hi = nb.along[0], ylo = nb.y[0], yhi = nb.y[0];
   for (int i = 1; i < nb.n; ++i)
-    lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min(ylo, nb.y[i]), yhi = std::max(yhi, nb.y[i]);
+    lo = std::min(lo, nb.along[i]), hi = std::max(hi, nb.along[i]), ylo = std::min<std::int32_t>(ylo, nb.y[i]), yhi = std::max<std::int32_t>(yhi, nb.y[i]);
   nb.flat = hi - lo <= flat_span_ && (yhi - ylo) * 256 <= flat_span_;
   if (nb.flat) nb.mix = false, nb.mix_done = true;
 }
@@ -1417,19 +1477,24 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
       // The distance term (|2 (bx + dx) - x| + |2 (by + dy) - y|) / 2 of the neighbour at (dx, dy)
       // for the pixel's place (x, y) in its block.
       static constexpr auto kNear = [] {
-        std::array<std::array<std::uint8_t, 9>, 4> t{};
+        std::array<std::array<std::int16_t, 9>, 4> t{};
         for (int p = 0; p < 4; ++p)
           for (int q = 0; q < 9; ++q) {
             const int ex = 2 * (q % 3 - 1) - (p & 1), ey = 2 * (q / 3 - 1) - (p >> 1);
-            t[p][q] = static_cast<std::uint8_t>(((ex < 0 ? -ex : ex) + (ey < 0 ? -ey : ey)) / 2);
+            t[p][q] = static_cast<std::int16_t>(((ex < 0 ? -ex : ex) + (ey < 0 ? -ey : ey)) / 2);
           }
         return t;
       }();
-      const std::uint8_t* near = kNear[static_cast<std::size_t>(((y - 2 * nb.by) << 1) | (x - 2 * nb.bx))].data();
-      int best = 1 << 30, bn = -1;
-      for (int i = 0; i < nb.n; ++i) {
-        const int d = std::abs(nb.y[i] - yy) + near[nb.pos[i]];
-        if (d < best) best = d, bn = i;
+      const std::int16_t* near = kNear[static_cast<std::size_t>(((y - 2 * nb.by) << 1) | (x - 2 * nb.bx))].data();
+      int bn = -1;
+      if (nb.n == 9) {  // away from the frame's border: entry i is at place i
+        bn = nearest_of_nine(nb.y, near, yy);
+      } else {
+        int best = 1 << 30;
+        for (int i = 0; i < nb.n; ++i) {
+          const int d = std::abs(nb.y[i] - yy) + near[nb.pos[i]];
+          if (d < best) best = d, bn = i;
+        }
       }
       const std::size_t bj = bn < 0 ? bi : nb.j[bn];
       if (yuv) uu = bu_[bj], vv = bv_[bj];
