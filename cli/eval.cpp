@@ -80,6 +80,7 @@ struct EvalArgs {
   bool assume_facing = false;
   int blend = TrackerOptions{}.blend;
   double blend_window = score_to_double(TrackerOptions{}.blend_window);
+  double blend_widen = score_to_double(TrackerOptions{}.blend_widen);
   int temporal = TrackerOptions{}.temporal;
   bool temporal_nodes = !TrackerOptions{}.temporal_candidates;
 };
@@ -132,6 +133,7 @@ int run_eval(const EvalArgs& a) {
   opt.tracker.twins = !a.no_twins;
   opt.tracker.blend = a.blend;
   opt.tracker.blend_window = static_cast<Score>(std::lround(a.blend_window * kScoreOne));
+  opt.tracker.blend_widen = static_cast<Score>(std::lround(a.blend_widen * kScoreOne));
   opt.tracker.temporal = a.temporal;
   opt.tracker.temporal_candidates = !a.temporal_nodes;
   opt.tracker.open_heading = !a.assume_facing;
@@ -165,6 +167,11 @@ Command add_eval(CLI::App& app) {
   cmd->add_option("--blend-window", a->blend_window, "... of those scoring within this of the best")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 2.0));
+  cmd->add_option("--blend-widen", a->blend_widen,
+                  "... or within this times (1 - the best score) where that is more: wider where no node fits well "
+                  "(0: a fixed window)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 8.0));
   cmd->add_option("--temporal", a->temporal,
                   "... and over this many frames before and after the committed one (at most the lag; 0: that "
                   "frame only)")

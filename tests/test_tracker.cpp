@@ -1,5 +1,6 @@
 // End to end on generated motions (runs anywhere): build a graph, render clips the graph has
 // not seen, track them, and check the accuracy against the truth and the baselines.
+#include <algorithm>
 #include <cmath>
 #include <gtest/gtest.h>
 
@@ -197,6 +198,51 @@ TEST(TrackerGenerated, OutputBlendsTheBestCandidatesFacingTheCommittedWay) {
       EXPECT_GT(blended, 20);
     }
   }
+}
+
+// More neutral when uncertain (TrackerOptions::blend_widen): where the best candidate matches the
+// frame well (the graph's own node images) the window stays blend_window and the blend is the same
+// as without widening; where no node matches well (the same images with one pixel in six
+// flipped) the window widens and the frames blend more candidates; the path is the same.
+TEST(TrackerGenerated, BlendWindowWidensOnlyWhereNoNodeMatchesWell) {
+  const Graph& g = generated_graph();
+  const std::size_t px = static_cast<std::size_t>(g.canonical().pixels());
+  auto run = [&](Score widen, bool noisy) {
+    TrackerOptions to;
+    to.temporal = 0;  // the committed frame's candidates only
+    to.blend_widen = widen;
+    Tracker t(g, to);
+    TrackOutput o;
+    std::vector<TrackOutput> outs;
+    std::vector<std::uint8_t> img(px);
+    for (int i = 0; i < 40; ++i) {
+      const std::uint8_t* src = g.image((7 * i) % g.node_count());
+      const std::uint8_t on = *std::max_element(src, src + px);
+      for (std::size_t p = 0; p < px; ++p) img[p] = noisy && (p * 2654435761u >> 7) % 6 == 0 ? (src[p] ? 0 : on) : src[p];
+      if (t.push({img.data(), px}, o)) outs.push_back(o);
+    }
+    while (t.flush(o)) outs.push_back(o);
+    return outs;
+  };
+  const Score widen = TrackerOptions{}.blend_widen;
+  ASSERT_GT(widen, 0);
+  const auto sharp0 = run(0, false), sharp1 = run(widen, false), noisy0 = run(0, true), noisy1 = run(widen, true);
+  ASSERT_EQ(sharp0.size(), 40u);
+  ASSERT_EQ(sharp1.size(), 40u);
+  ASSERT_EQ(noisy0.size(), 40u);
+  ASSERT_EQ(noisy1.size(), 40u);
+  int more = 0;
+  for (std::size_t i = 0; i < 40; ++i) {
+    ASSERT_EQ(sharp1[i].blend_count, sharp0[i].blend_count) << i;
+    for (int j = 0; j < sharp0[i].blend_count; ++j) {
+      EXPECT_EQ(sharp1[i].blend_node[static_cast<std::size_t>(j)], sharp0[i].blend_node[static_cast<std::size_t>(j)]);
+      EXPECT_EQ(sharp1[i].blend_weight[static_cast<std::size_t>(j)], sharp0[i].blend_weight[static_cast<std::size_t>(j)]);
+    }
+    EXPECT_EQ(noisy1[i].node, noisy0[i].node) << i;  // the window changes the output, not the path
+    EXPECT_GE(noisy1[i].blend_count, noisy0[i].blend_count) << i;
+    more += noisy1[i].blend_count > noisy0[i].blend_count;
+  }
+  EXPECT_GT(more, 10);
 }
 
 // blend_channels: a node blended with itself is itself (rotations through the rotation mean and
@@ -452,3 +498,4 @@ TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {
   EXPECT_EQ(outs.back().status, TrackStatus::Tracking);
   EXPECT_GE(run.researches, 1u);
 }
+

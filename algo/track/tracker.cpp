@@ -200,8 +200,9 @@ bool Tracker::flush(TrackOutput& out) noexcept {
 }
 
 // A frame's candidate blend: the best-scoring states of slot s facing ref's way (ties: lower
-// node id), at most opt_.blend of them, those within blend_window of the best, each weighing its
-// score minus (best - blend_window); ref alone when blending is off or there is no person.
+// node id), at most opt_.blend of them, those within the window of the best, each weighing its
+// score minus (best - window); the window is blend_window, or blend_widen * (1 - best) when that
+// is more; ref alone when blending is off or there is no person.
 void Tracker::choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) const noexcept {
   fb.count = 1;
   fb.node[0] = ref;
@@ -221,7 +222,11 @@ void Tracker::choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) con
     top[static_cast<std::size_t>(j)] = st;
   }
   if (n == 0) return;
-  const Score low = top[0].score - std::max<Score>(opt_.blend_window, 1);
+  Score window = std::max<Score>(opt_.blend_window, 1);
+  if (opt_.blend_widen > 0)
+    window = std::max(window, static_cast<Score>(static_cast<std::int64_t>(opt_.blend_widen) *
+                                                 std::max<Score>(kScoreOne - top[0].score, 0) / kScoreOne));
+  const Score low = top[0].score - window;
   fb.count = 0;
   for (int j = 0; j < n && top[static_cast<std::size_t>(j)].score > low; ++j) {
     fb.node[static_cast<std::size_t>(j)] = top[static_cast<std::size_t>(j)].node;

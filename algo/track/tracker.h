@@ -65,6 +65,19 @@ struct TrackerOptions {
   // 73.4. 0.05 because 0.1 makes the generated test clips (a sharp cue) worse than the committed
   // nodes (walk 23.4 -> 28.7 mm), 0.05 does not (24.5, squat 22.6 -> 20.3).
   Score blend_window = kScoreOne / 20;
+  // More neutral when uncertain: where no node explains the frame well, the window widens with
+  // the misfit, to blend_widen * (1 - the best candidate's score) when that is more (Q15;
+  // kScoreOne / 2: a best score of 0.9 keeps 0.05, 0.8 gives 0.1). The graph's own silhouettes
+  // (the generated test clips, best scores 0.93-0.98) keep blend_window; another person's body
+  // on the CMU clips (best 0.80-0.88, and the 8 best often all within 0.05) blends more evenly.
+  // The number of candidates found within the window was tried as the measure instead and is
+  // no use: the generated clips, whose cue is sharp, have 3-4 of 8 within 0.05 and got worse at
+  // any widening. Tuning split (blend_mm recorded / away / turn, temporal 3; 0: 69.2 / 71.9 /
+  // 73.4): 0.5: 68.2 / 70.9 / 72.2, 0.6: 68.0 / 70.6 / 72.0 (a fixed window of 0.1: 68.0 / 70.2 /
+  // 71.8). Generated clips (BlendedOutputIsNearer..., TemporalBlendIsNearer..., sums of walk
+  // and squat) 0: 43.10 / 33.20 mm, 0.5: 43.10 / 33.21, 0.6: 43.12 / 33.25, 0.8: 43.2 / 33.7,
+  // 1: 43.3 / 34.6. 0: off.
+  Score blend_widen = kScoreOne / 2;
   // The temporal output blend: the published pose of frame t is also blended over the frames
   // t - k .. t + k, k = min(temporal, lag) (the look-ahead window holds t + 1 .. t + lag, so it
   // costs no latency; at lag 0 there is no future and the temporal blend is off, as a blend of
