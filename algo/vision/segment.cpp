@@ -359,6 +359,8 @@ Segmenter::Segmenter(int width, int height, const SegmentOptions& opt)
   });
   hist_.resize(kHistBins * kHistBins);
   samples_.resize(3 * blocks);
+  cluster_along_.resize(blocks);
+  cluster_y_.resize(blocks);
   y_max_.resize(blocks);
   uv_ceiling_.resize(65536);
   const ChromaKey ck(opt_.green_ratio, opt_.min_green);
@@ -721,8 +723,11 @@ void Segmenter::estimate_screen() noexcept {
   if (len < 6) return;
   const double ku = mu / len, kv = mv / len;
   // Saturation: median over the cluster's hue (any brightness: shadows and folds included).
+  // The cluster's samples (chroma along k, luma) are kept for the passes below.
   std::uint16_t* sat_hist = hist_.data();  // reused: 256 bins of 1/128
   std::fill(sat_hist, sat_hist + 256, 0);
+  double* cl_along = cluster_along_.data();
+  std::int16_t* cl_y = cluster_y_.data();
   int ncl = 0;
   for (int i = 0; i < ns; ++i) {
     const double u = s[3 * i] - 128, v = s[3 * i + 1] - 128;
@@ -730,6 +735,7 @@ void Segmenter::estimate_screen() noexcept {
     if (along <= 0 || perp > 0.5 * along) continue;
     const double sat = along / std::max(s[3 * i + 2] - 16, 8);
     ++sat_hist[std::min(255, static_cast<int>(sat * 128))];
+    cl_along[ncl] = along, cl_y[ncl] = s[3 * i + 2];
     ++ncl;
   }
   int acc = 0, med = 0;
@@ -740,14 +746,22 @@ void Segmenter::estimate_screen() noexcept {
   // brighter than any of the screen is light clothing with spill on it. Hue and saturation,
   // not the chroma cluster: chroma scales with the light, so a screen whose lower half is lit
   // at a third makes two clusters, and the darker one must not set the screen's bright end.
-  std::fill(sat_hist, sat_hist + 256, 0);
+  // The screen's own chroma noise: the robust spread (1.4826 x the median absolute deviation)
+  // of those samples' chroma along k about s (Y - 16), at least one code value. Sensor noise
+  // is about constant in chroma, so in saturation it grows as the light falls: a fixed
+  // fraction of s cannot be both loose enough in a shadow and tight enough where it is lit.
+  // Both histograms in one pass over the cluster.
+  std::uint16_t* res_hist = hist_.data() + 256;  // |residual| in quarter code values
+  std::fill(sat_hist, sat_hist + 512, 0);
   const double sat_bg = opt_.sure_bg * (med + 0.5) / 128.0;
+  const double sat_med = (med + 0.5) / 128.0;
   int nbright = 0;
-  for (int i = 0; i < ns; ++i) {
-    const double u = s[3 * i] - 128, v = s[3 * i + 1] - 128;
-    const double along = u * ku + v * kv, perp = std::abs(u * kv - v * ku);
-    if (along <= 0 || perp > 0.5 * along || along < sat_bg * std::max(s[3 * i + 2] - 16, 8)) continue;
-    ++sat_hist[s[3 * i + 2]];
+  for (int i = 0; i < ncl; ++i) {
+    const double along = cl_along[i];
+    const double yb = std::max(cl_y[i] - 16, 8);
+    if (along < sat_bg * yb) continue;
+    ++sat_hist[cl_y[i]];
+    ++res_hist[std::min(255, static_cast<int>(std::abs(along - sat_med * yb) * 4))];
     ++nbright;
   }
   int ytop = 255;
@@ -757,23 +771,10 @@ void Segmenter::estimate_screen() noexcept {
       ytop = y;
       break;
     }
-  // The screen's own chroma noise: the robust spread (1.4826 x the median absolute deviation)
-  // of those samples' chroma along k about s (Y - 16), at least one code value. Sensor noise
-  // is about constant in chroma, so in saturation it grows as the light falls: a fixed
-  // fraction of s cannot be both loose enough in a shadow and tight enough where it is lit.
-  const double sat_med = (med + 0.5) / 128.0;
-  std::fill(sat_hist, sat_hist + 256, 0);  // |residual| in quarter code values
-  for (int i = 0; i < ns; ++i) {
-    const double u = s[3 * i] - 128, v = s[3 * i + 1] - 128;
-    const double along = u * ku + v * kv, perp = std::abs(u * kv - v * ku);
-    const double yb = std::max(s[3 * i + 2] - 16, 8);
-    if (along <= 0 || perp > 0.5 * along || along < sat_bg * yb) continue;
-    ++sat_hist[std::min(255, static_cast<int>(std::abs(along - sat_med * yb) * 4))];
-  }
   acc = 0;
   int mad = 0;
   for (; mad < 255; ++mad)
-    if ((acc += sat_hist[mad]) * 2 >= nbright) break;
+    if ((acc += res_hist[mad]) * 2 >= nbright) break;
   const double sigma = std::max(1.0, 1.4826 * (mad + 0.5) / 4);
   y_unsure_ = 16 + static_cast<int>(std::lround((ytop - 16) * opt_.spill_unsure));
   y_person_ = 16 + static_cast<int>(std::lround((ytop - 16) * opt_.spill_person));

@@ -229,6 +229,8 @@ class Segmenter {
   std::vector<std::uint8_t> border_;
   std::vector<std::uint16_t> hist_;  // screen estimation: 32 x 32 chroma histogram
   std::vector<std::int16_t> samples_;  // (u, v, y) triples of the sampled blocks
+  std::vector<double> cluster_along_;   // estimate_screen(): the hue cluster's chroma along k
+  std::vector<std::int16_t> cluster_y_; // and luma
   ScreenModel screen_;
   int frame_y_ = 0;
   double dark_share_ = 0, bright_share_ = 0;
