@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
+#include <vector>
 
 #include "algo/offline/render.h"
 #include "algo/offline/scene.h"
@@ -481,4 +483,42 @@ TEST_F(SceneTest, HalfLitScreenPlateIsNotStaleWhereverThePersonStands) {
   compose_scene(mask, &parts, so, frame, truth);
   seg.segment(frame.view_bgr(), sil);
   EXPECT_EQ(seg.plate_state(), PlateState::Stale);
+}
+
+// In this file, not test_segment.cpp, so that cross builds without OpenCV (aarch64) run it too.
+TEST(SegmentForms, BgrBlockMeansEqualTheScalarForm) {
+#if defined(__SSE2__) && defined(__x86_64__)
+  __builtin_cpu_init();
+  EXPECT_STREQ(bgr_block_means_form(), __builtin_cpu_supports("ssse3") ? "ssse3" : "scalar");
+#elif defined(__aarch64__)
+  EXPECT_STREQ(bgr_block_means_form(), "neon");
+#else
+  EXPECT_STREQ(bgr_block_means_form(), "scalar");
+#endif
+  // Random rows (and rows at the ends of the range), block spacings the segmenter uses (1, 2, 8)
+  // and one it does not, BGR and RGB, any count, and readable lengths from none to past the last
+  // block: the rows are exactly as long as `avail` or the scalar form's reads, whichever is more,
+  // so a vector read beyond avail would read outside them.
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> byte(0, 255), count(0, 40), pick(0, 3), extra(0, 120);
+  const int spacings[4] = {1, 2, 8, 3};
+  long vector_blocks = 0;
+  for (int t = 0; t < 20000; ++t) {
+    const int k = spacings[pick(rng)], n = count(rng), mode = pick(rng);
+    const bool rgb = t & 1;
+    const std::size_t need = n ? static_cast<std::size_t>(6 * k * (n - 1) + 6) : 0;
+    const std::size_t avail = mode == 0 ? need / 2 : need + static_cast<std::size_t>(extra(rng));
+    const std::size_t len = std::max(need, avail);
+    std::vector<std::uint8_t> r0(len), r1(len);
+    for (std::size_t i = 0; i < len; ++i) {
+      r0[i] = static_cast<std::uint8_t>(mode == 3 ? (t & 2 ? 255 : 0) : byte(rng));
+      r1[i] = static_cast<std::uint8_t>(mode == 3 ? (t & 4 ? 255 : 0) : byte(rng));
+    }
+    std::vector<std::uint8_t> want(3 * n + 3, 7), got(3 * n + 3, 7);
+    bgr_block_means_scalar(r0.data(), r1.data(), n, k, rgb, want.data(), want.data() + n, want.data() + 2 * n);
+    bgr_block_means(r0.data(), r1.data(), avail, n, k, rgb, got.data(), got.data() + n, got.data() + 2 * n);
+    ASSERT_EQ(got, want) << "case " << t << " k " << k << " n " << n << " avail " << avail;
+    if (k <= 2 && avail >= static_cast<std::size_t>(48 * k)) vector_blocks += n;
+  }
+  EXPECT_GT(vector_blocks, 50000);  // the vector forms' reach
 }

@@ -6,6 +6,9 @@
 #include <cstring>
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#if defined(__x86_64__)
+#include <tmmintrin.h>
+#endif
 #elif defined(__aarch64__)
 #include <arm_neon.h>
 #endif
@@ -285,6 +288,225 @@ int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noe
 const char* nearest_of_nine_form() noexcept { return "scalar"; }
 #endif
 
+void bgr_block_means_scalar(const std::uint8_t* p0, const std::uint8_t* p1, int n, int k, bool rgb, std::uint8_t* oy,
+                            std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  switch (k) {
+    case 1: return rgb ? bgr_blocks<2, 1>(p0, p1, n, oy, ou, ov) : bgr_blocks<0, 1>(p0, p1, n, oy, ou, ov);
+    case 2: return rgb ? bgr_blocks<2, 2>(p0, p1, n, oy, ou, ov) : bgr_blocks<0, 2>(p0, p1, n, oy, ou, ov);
+    case 8: return rgb ? bgr_blocks<2, 8>(p0, p1, n, oy, ou, ov) : bgr_blocks<0, 8>(p0, p1, n, oy, ou, ov);
+    default: break;
+  }
+  const int ib = rgb ? 2 : 0;
+  for (int i = 0; i < n; ++i) {
+    const std::uint8_t* a = p0 + static_cast<std::size_t>(6) * k * i;
+    const std::uint8_t* c = p1 + static_cast<std::size_t>(6) * k * i;
+    const std::int32_t b = a[ib] + a[ib + 3] + c[ib] + c[ib + 3];
+    const std::int32_t g = a[1] + a[4] + c[1] + c[4];
+    const std::int32_t r = a[2 - ib] + a[5 - ib] + c[2 - ib] + c[5 - ib];
+    oy[i] = static_cast<std::uint8_t>(16 + ((66 * r + 129 * g + 25 * b + 512) >> 10));
+    ou[i] = static_cast<std::uint8_t>(128 + ((-38 * r - 74 * g + 112 * b + 512) >> 10));
+    ov[i] = static_cast<std::uint8_t>(128 + ((112 * r - 94 * g - 18 * b + 512) >> 10));
+  }
+}
+
+namespace {
+// Where byte d of gather register q comes from, for 8 blocks (48 K bytes) of one row: the block,
+// the pixel (0 left, 1 right) and the colour byte (0..2) it holds. Every register holds
+// (left, right) pairs, which one pairwise add makes into the pair's sum. K = 1: register q is
+// colour q of blocks 0..7. K = 2: registers 0 and 1 are colours 0 (low half) and 1 (high half)
+// of blocks 0..3 and 4..7, register 2 colour 2 of blocks 0..7.
+struct GatherByte {
+  int block, pixel, colour;
+};
+constexpr GatherByte gather_byte(int K, int q, int d) {
+  if (K == 1 || q == 2) return {d >> 1, d & 1, K == 1 ? q : 2};
+  return {4 * q + ((d & 7) >> 1), d & 1, d >> 3};
+}
+// The source byte of gather_byte() in the row: 6 K block + 3 pixel + colour.
+constexpr int gather_source(int K, int q, int d) {
+  const GatherByte g = gather_byte(K, q, d);
+  return 6 * K * g.block + 3 * g.pixel + g.colour;
+}
+// The vector forms' output: 8 blocks' (luma, chroma) from t to block i, or the n - i left when
+// fewer (then false: the span is done).
+inline bool put8(const std::uint8_t (&t)[3][16], int i, int n, std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) {
+  if (n - i >= 8) {
+    std::memcpy(oy + i, t[0], 8), std::memcpy(ou + i, t[1], 8), std::memcpy(ov + i, t[2], 8);
+    return true;
+  }
+  std::memcpy(oy + i, t[0], n - i), std::memcpy(ou + i, t[1], n - i), std::memcpy(ov + i, t[2], n - i);
+  return false;
+}
+}  // namespace
+
+#if defined(__SSE2__) && defined(__x86_64__)
+namespace {
+bool cpu_has_ssse3() noexcept {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("ssse3");
+}
+const bool kSsse3 = cpu_has_ssse3();
+
+// pshufb masks: gather register q from source register s (bytes 16 s .. 16 s + 15 of the 48 K
+// bytes), -128 where the byte comes from another source register.
+template <int K>
+struct GatherMasks {
+  alignas(16) std::int8_t m[3][3 * K][16];
+  bool used[3][3 * K];  // gather register q takes something from source register s
+  constexpr GatherMasks() : m{}, used{} {
+    for (int q = 0; q < 3; ++q)
+      for (int s = 0; s < 3 * K; ++s)
+        for (int d = 0; d < 16; ++d) {
+          const int src = gather_source(K, q, d);
+          m[q][s][d] = static_cast<std::int8_t>(src >> 4 == s ? src & 15 : -128);
+          used[q][s] = used[q][s] || src >> 4 == s;
+        }
+  }
+};
+template <int K>
+constexpr GatherMasks<K> kGather{};
+
+// Pair sums (16-bit) of the three gather registers of one row's 8 blocks.
+template <int K>
+__attribute__((target("ssse3"))) inline void gather_row(const std::uint8_t* p, __m128i out[3]) noexcept {
+  constexpr const GatherMasks<K>& gm = kGather<K>;
+  __m128i src[3 * K];
+  for (int s = 0; s < 3 * K; ++s) src[s] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * s));
+  const __m128i ones = _mm_set1_epi8(1);
+  for (int q = 0; q < 3; ++q) {
+    __m128i acc = _mm_setzero_si128();
+    for (int s = 0; s < 3 * K; ++s)
+      if (gm.used[q][s])
+        acc = _mm_or_si128(acc, _mm_shuffle_epi8(src[s], _mm_load_si128(reinterpret_cast<const __m128i*>(gm.m[q][s]))));
+    out[q] = _mm_maddubs_epi16(acc, ones);
+  }
+}
+
+// One component of 8 blocks: (rg . (cr, cg) + b8 . (cb, c1)) >> 10 in 16-bit lanes, where b8
+// pairs b with 8 (c1 = (512 + offset x 1024) / 8 adds the rounding and the offset).
+__attribute__((target("ssse3"))) inline __m128i component(__m128i rg_lo, __m128i rg_hi, __m128i b8_lo, __m128i b8_hi,
+                                                          __m128i crg, __m128i cb1) noexcept {
+  const __m128i lo = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(rg_lo, crg), _mm_madd_epi16(b8_lo, cb1)), 10);
+  const __m128i hi = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(rg_hi, crg), _mm_madd_epi16(b8_hi, cb1)), 10);
+  return _mm_packs_epi32(lo, hi);
+}
+
+inline __m128i pair16(int lo, int hi) {
+  return _mm_set1_epi32(static_cast<std::int32_t>((static_cast<std::uint32_t>(hi) << 16) | (lo & 0xffff)));
+}
+
+// Eight blocks at a time wherever their 48 K bytes are within avail: both rows gathered into
+// colour pair sums (pshufb, pmaddubsw), the rows added, then each component by pmaddwd on (r, g)
+// and (b, 8) pairs: the scalar form's integers. Eight blocks are written (through a copy when
+// fewer are left); the blocks beyond avail take the scalar form.
+template <int K>
+__attribute__((target("ssse3"))) void bgr_block_means_ssse3(const std::uint8_t* p0, const std::uint8_t* p1,
+                                                            std::size_t avail, int n, bool rgb, std::uint8_t* oy,
+                                                            std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  const __m128i y_rg = pair16(66, 129), y_b = pair16(25, (512 + 16 * 1024) / 8);
+  const __m128i u_rg = pair16(-38, -74), u_b = pair16(112, (512 + 128 * 1024) / 8);
+  const __m128i v_rg = pair16(112, -94), v_b = pair16(-18, (512 + 128 * 1024) / 8);
+  const __m128i eight = _mm_set1_epi16(8);
+  constexpr std::size_t kStep = 48 * K;
+  int i = 0;
+  for (; i < n && static_cast<std::size_t>(i) * 6 * K + kStep <= avail; i += 8) {
+    __m128i a[3], c[3];
+    gather_row<K>(p0 + static_cast<std::size_t>(i) * 6 * K, a);
+    gather_row<K>(p1 + static_cast<std::size_t>(i) * 6 * K, c);
+    __m128i col[3];
+    if constexpr (K == 1) {
+      for (int q = 0; q < 3; ++q) col[q] = _mm_add_epi16(a[q], c[q]);
+    } else {
+      const __m128i lo = _mm_add_epi16(a[0], c[0]), hi = _mm_add_epi16(a[1], c[1]);
+      col[0] = _mm_unpacklo_epi64(lo, hi), col[1] = _mm_unpackhi_epi64(lo, hi), col[2] = _mm_add_epi16(a[2], c[2]);
+    }
+    const __m128i b = rgb ? col[2] : col[0], g = col[1], r = rgb ? col[0] : col[2];
+    const __m128i rg_lo = _mm_unpacklo_epi16(r, g), rg_hi = _mm_unpackhi_epi16(r, g);
+    const __m128i b8_lo = _mm_unpacklo_epi16(b, eight), b8_hi = _mm_unpackhi_epi16(b, eight);
+    const __m128i y = component(rg_lo, rg_hi, b8_lo, b8_hi, y_rg, y_b);
+    const __m128i u = component(rg_lo, rg_hi, b8_lo, b8_hi, u_rg, u_b);
+    const __m128i v = component(rg_lo, rg_hi, b8_lo, b8_hi, v_rg, v_b);
+    alignas(16) std::uint8_t t[3][16];
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(t[0]), _mm_packus_epi16(y, y));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(t[1]), _mm_packus_epi16(u, u));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(t[2]), _mm_packus_epi16(v, v));
+    if (!put8(t, i, n, oy, ou, ov)) return;
+  }
+  if (i < n) {
+    const std::size_t at = static_cast<std::size_t>(i) * 6 * K;
+    bgr_block_means_scalar(p0 + at, p1 + at, n - i, K, rgb, oy + i, ou + i, ov + i);
+  }
+}
+}  // namespace
+
+void bgr_block_means(const std::uint8_t* p0, const std::uint8_t* p1, std::size_t avail, int n, int k, bool rgb,
+                     std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  if (kSsse3 && k == 1) return bgr_block_means_ssse3<1>(p0, p1, avail, n, rgb, oy, ou, ov);
+  if (kSsse3 && k == 2) return bgr_block_means_ssse3<2>(p0, p1, avail, n, rgb, oy, ou, ov);
+  bgr_block_means_scalar(p0, p1, n, k, rgb, oy, ou, ov);
+}
+const char* bgr_block_means_form() noexcept { return kSsse3 ? "ssse3" : "scalar"; }
+#elif defined(__aarch64__)
+namespace {
+// Eight blocks at a time wherever their 48 K bytes are within avail: vld3 splits the colours,
+// pairwise adds (vpaddl, vpadal) make the blocks' sums (K = 2: the even pairs, vuzp1), then
+// each component by widening multiply-adds in 32 bits: the scalar form's integers.
+template <int K>
+void bgr_block_means_neon(const std::uint8_t* p0, const std::uint8_t* p1, std::size_t avail, int n, bool rgb,
+                          std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  constexpr std::size_t kStep = 48 * K;
+  auto component = [](uint16x8_t r, uint16x8_t g, uint16x8_t b, std::int16_t cr, std::int16_t cg, std::int16_t cb,
+                      std::int32_t add) {
+    const int16x8_t sr = vreinterpretq_s16_u16(r), sg = vreinterpretq_s16_u16(g), sb = vreinterpretq_s16_u16(b);
+    int32x4_t lo = vdupq_n_s32(add), hi = vdupq_n_s32(add);
+    lo = vmlal_n_s16(lo, vget_low_s16(sr), cr), hi = vmlal_n_s16(hi, vget_high_s16(sr), cr);
+    lo = vmlal_n_s16(lo, vget_low_s16(sg), cg), hi = vmlal_n_s16(hi, vget_high_s16(sg), cg);
+    lo = vmlal_n_s16(lo, vget_low_s16(sb), cb), hi = vmlal_n_s16(hi, vget_high_s16(sb), cb);
+    return vqmovun_s16(vcombine_s16(vshrn_n_s32(lo, 10), vshrn_n_s32(hi, 10)));
+  };
+  int i = 0;
+  for (; i < n && static_cast<std::size_t>(i) * 6 * K + kStep <= avail; i += 8) {
+    const std::uint8_t* a = p0 + static_cast<std::size_t>(i) * 6 * K;
+    const std::uint8_t* c = p1 + static_cast<std::size_t>(i) * 6 * K;
+    uint16x8_t col[3];
+    if constexpr (K == 1) {
+      const uint8x16x3_t x = vld3q_u8(a), z = vld3q_u8(c);
+      for (int q = 0; q < 3; ++q) col[q] = vpadalq_u8(vpaddlq_u8(x.val[q]), z.val[q]);
+    } else {
+      const uint8x16x3_t x0 = vld3q_u8(a), z0 = vld3q_u8(c), x1 = vld3q_u8(a + 48), z1 = vld3q_u8(c + 48);
+      for (int q = 0; q < 3; ++q)
+        col[q] = vuzp1q_u16(vpadalq_u8(vpaddlq_u8(x0.val[q]), z0.val[q]), vpadalq_u8(vpaddlq_u8(x1.val[q]), z1.val[q]));
+    }
+    const uint16x8_t b = rgb ? col[2] : col[0], g = col[1], r = rgb ? col[0] : col[2];
+    const uint8x8_t y = component(r, g, b, 66, 129, 25, 512 + 16 * 1024);
+    const uint8x8_t u = component(r, g, b, -38, -74, 112, 512 + 128 * 1024);
+    const uint8x8_t v = component(r, g, b, 112, -94, -18, 512 + 128 * 1024);
+    std::uint8_t t[3][16];
+    vst1_u8(t[0], y), vst1_u8(t[1], u), vst1_u8(t[2], v);
+    if (!put8(t, i, n, oy, ou, ov)) return;
+  }
+  if (i < n) {
+    const std::size_t at = static_cast<std::size_t>(i) * 6 * K;
+    bgr_block_means_scalar(p0 + at, p1 + at, n - i, K, rgb, oy + i, ou + i, ov + i);
+  }
+}
+}  // namespace
+
+void bgr_block_means(const std::uint8_t* p0, const std::uint8_t* p1, std::size_t avail, int n, int k, bool rgb,
+                     std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  if (k == 1) return bgr_block_means_neon<1>(p0, p1, avail, n, rgb, oy, ou, ov);
+  if (k == 2) return bgr_block_means_neon<2>(p0, p1, avail, n, rgb, oy, ou, ov);
+  bgr_block_means_scalar(p0, p1, n, k, rgb, oy, ou, ov);
+}
+const char* bgr_block_means_form() noexcept { return "neon"; }
+#else
+void bgr_block_means(const std::uint8_t* p0, const std::uint8_t* p1, std::size_t /*avail*/, int n, int k, bool rgb,
+                     std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) noexcept {
+  bgr_block_means_scalar(p0, p1, n, k, rgb, oy, ou, ov);
+}
+const char* bgr_block_means_form() noexcept { return "scalar"; }
+#endif
+
 const char* segment_status_name(SegmentStatus s) {
   switch (s) {
     case SegmentStatus::Person: return "person";
@@ -503,10 +725,8 @@ void Segmenter::block_span(const FrameView& f, int by, int bx0, int bx1, int ste
     const std::uint8_t* p0 = f.planes[0] + static_cast<std::size_t>(y0) * f.strides[0];
     const std::uint8_t* p1 = f.planes[0] + static_cast<std::size_t>(y1) * f.strides[0];
     if (rgb) {
-      if (f.format == PixelFormat::BGR24)
-        bgr_blocks<0, 1>(p0 + 6 * bx0, p1 + 6 * bx0, n, oy + bx0, ou + bx0, ov + bx0);
-      else
-        bgr_blocks<2, 1>(p0 + 6 * bx0, p1 + 6 * bx0, n, oy + bx0, ou + bx0, ov + bx0);
+      bgr_block_means(p0 + 6 * bx0, p1 + 6 * bx0, static_cast<std::size_t>(3 * w - 6 * bx0), n, 1,
+                      f.format == PixelFormat::RGB24, oy + bx0, ou + bx0, ov + bx0);
     } else {
       const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1];
       if (f.format == PixelFormat::NV12)
@@ -632,8 +852,11 @@ void Segmenter::sample_span(const FrameView& f, int cy, int cx0, int cx1, int st
   if (n > 0) {
     const int a = cx0;
     switch (f.format) {
-      case PixelFormat::BGR24: bgr_blocks<0, 2>(p0 + 12 * a, p1 + 12 * a, n, sy + a, su + a, sv + a); break;
-      case PixelFormat::RGB24: bgr_blocks<2, 2>(p0 + 12 * a, p1 + 12 * a, n, sy + a, su + a, sv + a); break;
+      case PixelFormat::BGR24:
+      case PixelFormat::RGB24:
+        bgr_block_means(p0 + 12 * a, p1 + 12 * a, static_cast<std::size_t>(3 * w - 12 * a), n, 2,
+                        f.format == PixelFormat::RGB24, sy + a, su + a, sv + a);
+        break;
       case PixelFormat::NV12: {
         const std::uint8_t* u = f.planes[1] + static_cast<std::size_t>(by) * f.strides[1] + 4 * a;
         yuv_blocks<2, 2>(p0 + 4 * a, p1 + 4 * a, u, u + 1, n, sy + a, su + a, sv + a);

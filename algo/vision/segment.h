@@ -7,6 +7,7 @@
 // hysteresis, optionally combined with a learned clean plate (algo/vision/plate.h). It works
 // at chroma resolution (2x2 blocks: what YUV420/NV12 carry natively) and refines the
 // silhouette's edge at full resolution.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -268,6 +269,19 @@ const char* key_classes_form() noexcept;
 int nearest_of_nine(const std::int16_t* y, const std::int16_t* near, int yy) noexcept;
 int nearest_of_nine_scalar(const std::int16_t* y, const std::int16_t* near, int yy) noexcept;
 const char* nearest_of_nine_form() noexcept;
+
+// segment()'s block planes from BGR (rgb: RGB) input: the mean luma and chroma (BT.601 limited
+// range, the four pixels added, coefficients x 4) of n 2x2 blocks of rows p0 and p1 whose left
+// pixels are 2 k pixels apart (k >= 1), into oy, ou, ov. bgr_block_means() is SSSE3 (x86-64,
+// chosen at run time where the CPU has it) or NEON (aarch64) for k = 1 and 2, over the blocks
+// whose vector reads (8 blocks: 48 k bytes) lie within the first `avail` bytes of p0 and of p1,
+// and the scalar form for the rest; bgr_block_means_form() says which. The same bytes as
+// bgr_block_means_scalar().
+void bgr_block_means(const std::uint8_t* p0, const std::uint8_t* p1, std::size_t avail, int n, int k, bool rgb,
+                     std::uint8_t* oy, std::uint8_t* ou, std::uint8_t* ov) noexcept;
+void bgr_block_means_scalar(const std::uint8_t* p0, const std::uint8_t* p1, int n, int k, bool rgb, std::uint8_t* oy,
+                            std::uint8_t* ou, std::uint8_t* ov) noexcept;
+const char* bgr_block_means_form() noexcept;
 
 // Bounding box of the non-zero pixels of a mask (empty if none).
 Rect mask_bounds(const Image8& mask);
