@@ -75,6 +75,11 @@ Command add_build(CLI::App& app) {
                   "Keep each node's k nearest neighbours within the edge threshold, plus temporal edges (0: all)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--yaw-copies", a->opt.yaw_copies,
+                  "Also add every node turned about the vertical by k*360/N degrees, k = 1..N-1 (1: none; 2: "
+                  "facing the other way too)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 12));
   cmd->add_option_function<std::string>(
          "--canonical", [a](const std::string& s) { parse_canonical(s, a->opt.canonical); },
          "Canonical distance-image size WxH, multiples of 4")

@@ -8,7 +8,7 @@
 # path/oracle, heading wrong %, the blended output (TrackerOptions::blend) and on how many clips it is
 # worse than the single node, and the clips where the path is worse than the single node.
 #
-#   scripts/heldout-eval.sh [--tuning] [--trace] [--table-only] [--posegraph BIN] [--out DIR] [-- EVAL OPTIONS]
+#   scripts/heldout-eval.sh [--tuning] [--trace] [--table-only] [--posegraph BIN] [--graph FILE] [--out DIR] [-- EVAL OPTIONS]
 #
 # --tuning: the tuning split instead (06_01, 06_06, 06_10, 06_11, 06_14, 01_01), rendered as two
 # more people, c3 (--girth 0.9 --limbs 1.05 --colours 3) and c5 (--girth 1.05 --limbs 0.97
@@ -17,7 +17,9 @@
 # MANIFEST descriptions for what makes the heading hard: walking (06_01), backward dribble
 # (06_06), 90-degree left and right turns (06_10, 06_11), crossover dribble and shooting (06_14),
 # forward jumps and turning round (01_01).
-# Extra options after `--` go to every eval run (e.g. `-- --facing 0`).
+# Extra options after `--` go to every eval run (e.g. `-- --facing 0`). --graph: evaluate this graph
+# instead of the cached default one (it must leave out the same clips, e.g. a variant built with
+# the same --exclude patterns and other build options).
 # --trace: also write each run's per-frame CSV (eval --trace) to DIR; --table-only: print the
 # table from DIR's last run without running eval again.
 # Data: $POSEGRAPH_MOCAP_DIR, else ../shared/mocap/train beside the checkout. Per-run outputs
@@ -26,6 +28,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$root/build/cli/posegraph"
 out=""
+graph=""
 split=heldout
 trace=0
 run=1
@@ -35,10 +38,11 @@ while (($#)); do
     --tuning) split=tuning ;;
     --posegraph) bin="$2"; shift ;;
     --out) out="$2"; shift ;;
+    --graph) graph="$2"; shift ;;
     --trace) trace=1 ;;
     --table-only) run=0 ;;
     --) shift; extra=("$@"); break ;;
-    -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "heldout-eval.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -50,14 +54,18 @@ out="${out:-$root/build/heldout/run}"
 mkdir -p "$root/build/heldout" "$out"
 
 # The graph: built when missing (delete it after changing the data or the graph format).
-graph="$root/build/heldout/heldout-0.25-k16.pgraph"
 excl=(--exclude '02_*' --exclude '07_*' --exclude '08_*' --exclude '09_*'
       --exclude '06_01*' --exclude '06_06*' --exclude '06_10*' --exclude '06_11*' --exclude '06_14*'
       --exclude '01_01*')
-if [[ ! -s "$graph" ]]; then
-  echo "building $graph (once; under a minute)" >&2
-  nice "$bin" build --bvh "$mocap" "${excl[@]}" --out "$graph.tmp" >&2
-  mv "$graph.tmp" "$graph"
+if [[ -n "$graph" ]]; then
+  [[ -s "$graph" ]] || { echo "heldout-eval.sh: no graph $graph" >&2; exit 2; }
+else
+  graph="$root/build/heldout/heldout-0.25-k16.pgraph"
+  if [[ ! -s "$graph" ]]; then
+    echo "building $graph (once; under a minute)" >&2
+    nice "$bin" build --bvh "$mocap" "${excl[@]}" --out "$graph.tmp" >&2
+    mv "$graph.tmp" "$graph"
+  fi
 fi
 
 # Each person: a name for the table's rows ("" for the held-out one) and the render options.

@@ -1,6 +1,8 @@
 // Posture vectors, thinning (METHOD.md §1, checked against hand-computed examples) and edges.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "algo/mocap/joints.h"
@@ -174,4 +176,44 @@ TEST(PostureIndex, NearestAndWithinAreTheLinearScans) {
       if (k != i && sq(set.vec(nodes[i]), set.vec(nodes[k]).data()) <= 0.4f * 0.4f) want.push_back(static_cast<std::uint32_t>(k));
     EXPECT_EQ(adj[i], want) << i;
   }
+}
+
+// Yaw augmentation (BuildOptions::yaw_copies): copy k of every posture is the posture turned by
+// k * 360 / copies degrees about the vertical, and its channels cast exactly that posture.
+TEST(YawCopies, TurnedChannelsCastTheTurnedPosture) {
+  PostureSet set;
+  GenOptions go;
+  go.seconds = 2;
+  ASSERT_TRUE(add_clip(set, generate_motion(MotionKind::WalkInPlace, go), 0, 30));
+  ASSERT_TRUE(add_clip(set, generate_motion(MotionKind::Turn, go), 1, 30));
+  const int n = set.size();
+  ASSERT_TRUE(add_turned_copies(set, 4, 2));
+  ASSERT_EQ(set.size(), 4 * n);
+  std::vector<Vec3> scratch(set.skeleton.joints.size());
+  std::vector<float> cast(static_cast<std::size_t>(set.dims));
+  double worst = 0;
+  for (int k = 1; k < 4; ++k) {
+    const double c = k == 2 ? -1 : 0, s = k == 1 ? 1 : k == 3 ? -1 : 0;  // 90, 180, 270 degrees
+    for (int p = 0; p < n; ++p) {
+      const int q = k * n + p;
+      EXPECT_EQ(set.clip[static_cast<std::size_t>(q)], set.clip[static_cast<std::size_t>(p)] + 2 * k);
+      EXPECT_EQ(set.frame[static_cast<std::size_t>(q)], set.frame[static_cast<std::size_t>(p)]);
+      const auto v = set.vec(p), t = set.vec(q);
+      for (int j = 0; j < set.dims; j += 3) {  // turned exactly (quarter turns)
+        EXPECT_EQ(t[static_cast<std::size_t>(j)], static_cast<float>(c * v[static_cast<std::size_t>(j)] + s * v[static_cast<std::size_t>(j + 2)]));
+        EXPECT_EQ(t[static_cast<std::size_t>(j + 1)], v[static_cast<std::size_t>(j + 1)]);
+        EXPECT_EQ(t[static_cast<std::size_t>(j + 2)], static_cast<float>(-s * v[static_cast<std::size_t>(j)] + c * v[static_cast<std::size_t>(j + 2)]));
+      }
+      posture_vector(set.skeleton, set.chan(q), set.scale, scratch, cast);
+      for (int j = 0; j < set.dims; ++j)
+        worst = std::max(worst, static_cast<double>(std::fabs(cast[static_cast<std::size_t>(j)] - t[static_cast<std::size_t>(j)])));
+    }
+  }
+  EXPECT_LT(worst, 1e-4);  // metres
+  // A turn of the whole body leaves the distances between postures as they were.
+  EXPECT_NEAR(posture_distance(set.vec(n + 3), set.vec(n + 20)), posture_distance(set.vec(3), set.vec(20)), 1e-5);
+  // One copy is no copy.
+  const int before = set.size();
+  ASSERT_TRUE(add_turned_copies(set, 1, 2));
+  EXPECT_EQ(set.size(), before);
 }

@@ -499,3 +499,49 @@ TEST(TrackerGenerated, PersonLeavingAndReturningElsewhereIsReacquired) {
   EXPECT_GE(run.researches, 1u);
 }
 
+
+// Yaw augmentation (BuildOptions::yaw_copies 2): the generated motions all face the camera, so
+// the plain graph has no posture facing away; with the copies every node's heading twin is its
+// own exact copy turned round, and a clip facing away tracks about as well as facing the camera.
+TEST(TrackerGenerated, YawCopiesGiveExactTwinsAndTrackAClipFacingAway) {
+  const Graph& plain = generated_graph();
+  BuildOptions bo;
+  bo.node_threshold = 0.25;
+  bo.edge_threshold = 0.6;
+  bo.yaw_copies = 2;
+  auto built = build_graph(generate_training_set(3, 5), CameraModel{}, bo);
+  ASSERT_TRUE(built.ok()) << built.error();
+  const Graph& g = *built;
+  const int m = plain.node_count();
+  ASSERT_EQ(g.node_count(), 2 * m);
+  EXPECT_EQ(g.meta().tpose_node, 0u);
+  for (int v = 0; v < g.node_count(); ++v) {
+    const int twin = v < m ? v + m : v - m;
+    ASSERT_EQ(g.heading_twin(v), static_cast<std::uint32_t>(twin)) << "node " << v;
+    const auto p = g.positions(v), t = g.positions(twin);
+    for (std::size_t j = 0; j < p.size(); j += 3) {
+      EXPECT_NEAR(t[j], -p[j], 1e-3);
+      EXPECT_NEAR(t[j + 1], p[j + 1], 1e-3);
+      EXPECT_NEAR(t[j + 2], -p[j + 2], 1e-3);
+    }
+  }
+  double plain_mm = 0, copies_mm = 0, facing_mm = 0;
+  for (MotionKind k : {MotionKind::WalkInPlace, MotionKind::Squat, MotionKind::Wave}) {
+    GenOptions go;
+    go.seed = 77;  // not among the training seeds
+    go.seconds = 4;
+    const Motion clip = generate_motion(k, go);
+    EvalOptions eo;
+    eo.compare_full = false;
+    auto facing = evaluate_clip(g, clip, motion_kind_name(k), eo);
+    eo.heading_deg = 180;
+    auto a = evaluate_clip(plain, clip, motion_kind_name(k), eo);
+    auto b = evaluate_clip(g, clip, motion_kind_name(k), eo);
+    ASSERT_TRUE(a.ok() && b.ok() && facing.ok());
+    std::printf("  %-14s facing away: path %6.1f mm (oracle %5.1f) without copies, %6.1f (oracle %5.1f) with; facing the camera %6.1f\n",
+                motion_kind_name(k), a->path_mm, a->oracle_mm, b->path_mm, b->oracle_mm, facing->path_mm);
+    plain_mm += a->path_mm, copies_mm += b->path_mm, facing_mm += facing->path_mm;
+  }
+  EXPECT_LT(copies_mm, 0.5 * plain_mm);
+  EXPECT_LT(copies_mm, 1.5 * facing_mm);
+}

@@ -691,4 +691,22 @@ void forward_kinematics(const Skeleton& skel, std::span<const double> frame, dou
   }
 }
 
+std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, const std::array<double, 3>& near) {
+  const int i = ax[0], j = ax[1], k = ax[2];
+  const double sg = (j - i + 3) % 3 == 1 ? 1.0 : -1.0;  // an even permutation of x, y, z
+  const double b = std::asin(std::clamp(sg * r.m[i][k], -1.0, 1.0));
+  const double a = std::atan2(-sg * r.m[j][k], r.m[k][k]);
+  const double c = std::atan2(-sg * r.m[i][j], r.m[i][i]);
+  const std::array<double, 3> one{rad2deg(a), rad2deg(b), rad2deg(c)};
+  const std::array<double, 3> two{one[0] + 180, 180 - one[1], one[2] + 180};
+  auto far = [&](const std::array<double, 3>& e) {
+    double d = 0;
+    for (int q = 0; q < 3; ++q) d += std::fabs(std::remainder(e[q] - near[q], 360.0));
+    return d;
+  };
+  std::array<double, 3> best = far(two) < far(one) ? two : one;
+  for (int q = 0; q < 3; ++q) best[q] = near[q] + std::remainder(best[q] - near[q], 360.0);
+  return best;
+}
+
 }  // namespace posegraph

@@ -1,6 +1,7 @@
 #pragma once
 // BVH motion capture: reader for any skeleton (names, hierarchy, channel orders, end sites),
 // writer, and forward kinematics. Nothing here is specific to the CMU skeleton.
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -78,5 +79,9 @@ std::string format_bvh(const Motion& motion);
 void forward_kinematics(const Skeleton& skel, std::span<const double> frame, double scale,
                         std::span<Vec3> joints, std::span<Vec3> ends = {},
                         std::span<Mat3> rotations = {});
+
+// R = R_a0(x0) R_a1(x1) R_a2(x2) (BVH order, three different axes) back to the three angles,
+// degrees; of the two solutions, the one nearer `near` (wrapped differences).
+std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, const std::array<double, 3>& near);
 
 }  // namespace posegraph

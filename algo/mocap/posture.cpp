@@ -3,6 +3,7 @@
 #include "algo/mocap/joints.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -43,6 +44,76 @@ Status add_clip(PostureSet& set, const Motion& clip, int clip_index, double fps)
     set.channels.insert(set.channels.end(), fr.begin(), fr.end());
     set.clip.push_back(clip_index);
     set.frame.push_back(i);
+  }
+  return {};
+}
+
+bool turn_frame(const Skeleton& skel, std::span<double> frame, double deg) {
+  if (skel.joints.empty()) return false;
+  const Joint& root = skel.joints[0];
+  std::array<int, 3> ax{}, rc{};
+  int nr = 0, px = -1, pz = -1;
+  for (std::size_t q = 0; q < root.channels.size(); ++q) {
+    const int c = root.first_channel + static_cast<int>(q);
+    if (c < 0 || static_cast<std::size_t>(c) >= frame.size()) return false;
+    const Channel ch = root.channels[q];
+    if (!is_rotation(ch)) {
+      if (channel_axis(ch) == 0) px = c;
+      if (channel_axis(ch) == 2) pz = c;
+    } else if (nr < 3) {
+      ax[static_cast<std::size_t>(nr)] = channel_axis(ch), rc[static_cast<std::size_t>(nr)] = c, ++nr;
+    } else {
+      return false;
+    }
+  }
+  if (nr != 3 || ax[0] == ax[1] || ax[1] == ax[2] || ax[0] == ax[2]) return false;
+  const Mat3 yaw = axis_rotation(1, deg);
+  Mat3 r = yaw;
+  std::array<double, 3> near{};
+  for (int q = 0; q < 3; ++q) {
+    near[static_cast<std::size_t>(q)] = frame[static_cast<std::size_t>(rc[static_cast<std::size_t>(q)])];
+    r = r * axis_rotation(ax[static_cast<std::size_t>(q)], near[static_cast<std::size_t>(q)]);
+  }
+  const std::array<double, 3> e = euler_of(r, ax, near);
+  for (int q = 0; q < 3; ++q) frame[static_cast<std::size_t>(rc[static_cast<std::size_t>(q)])] = e[static_cast<std::size_t>(q)];
+  if (px >= 0 && pz >= 0) {
+    const Vec3 p = yaw * Vec3{frame[static_cast<std::size_t>(px)], 0, frame[static_cast<std::size_t>(pz)]};
+    frame[static_cast<std::size_t>(px)] = p.x, frame[static_cast<std::size_t>(pz)] = p.z;
+  }
+  return true;
+}
+
+Status add_turned_copies(PostureSet& set, int copies, int clip_count) {
+  if (copies <= 1) return {};
+  const int n = set.size();
+  const std::size_t d = static_cast<std::size_t>(set.dims), ch = static_cast<std::size_t>(set.skeleton.channel_count);
+  set.vectors.reserve(set.vectors.size() * static_cast<std::size_t>(copies));
+  set.channels.reserve(set.channels.size() * static_cast<std::size_t>(copies));
+  std::vector<double> frame(ch);
+  for (int k = 1; k < copies; ++k) {
+    const double deg = 360.0 * k / copies;
+    // Exact for the quarter turns (180: x and z negated), so heading twins are exact copies.
+    double c = std::cos(deg2rad(deg)), s = std::sin(deg2rad(deg));
+    if (std::fmod(deg, 90.0) == 0) c = std::round(c), s = std::round(s);
+    for (int p = 0; p < n; ++p) {
+      const auto src = set.chan(p);
+      std::copy(src.begin(), src.end(), frame.begin());
+      if (!turn_frame(set.skeleton, frame, deg))
+        return Error{set.skeleton_source + ": the root's rotation is not three channels about three axes, so the postures "
+                     "cannot be turned (yaw copies)"};
+      set.channels.insert(set.channels.end(), frame.begin(), frame.end());
+      const std::size_t at = set.vectors.size();
+      set.vectors.resize(at + d);
+      const float* v = set.vectors.data() + static_cast<std::size_t>(p) * d;
+      float* o = set.vectors.data() + at;
+      for (std::size_t j = 0; j < d; j += 3) {
+        o[j] = static_cast<float>(c * v[j] + s * v[j + 2]);
+        o[j + 1] = v[j + 1];
+        o[j + 2] = static_cast<float>(-s * v[j] + c * v[j + 2]);
+      }
+      set.clip.push_back(set.clip[static_cast<std::size_t>(p)] + k * clip_count);
+      set.frame.push_back(set.frame[static_cast<std::size_t>(p)]);
+    }
   }
   return {};
 }

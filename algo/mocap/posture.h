@@ -45,6 +45,19 @@ void posture_vector(const Skeleton& skel, std::span<const double> frame, double 
 // The clip must have the reference skeleton's structure; the first clip added sets it.
 Status add_clip(PostureSet& set, const Motion& clip, int clip_index, double fps);
 
+// The frame turned by `deg` degrees about the vertical (world Y) through the origin: the root's
+// rotation pre-multiplied by the yaw and its horizontal position channels turned, so every
+// hips-relative joint position turns with it. False (frame unchanged) when the root's rotation
+// is not three channels about three different axes.
+bool turn_frame(const Skeleton& skel, std::span<double> frame, double deg);
+
+// Yaw augmentation (BuildOptions::yaw_copies): appends `copies - 1` copies of the set's
+// postures, copy k turned by k * 360 / copies degrees about the vertical (posture vectors
+// turned exactly where the angle is a multiple of 90 degrees; channels by turn_frame). Copy k
+// of posture p is posture k * n + p (n the size before), its clip index clip + k * clip_count,
+// so consecutive postures of one turned clip stay consecutive. copies <= 1: nothing.
+Status add_turned_copies(PostureSet& set, int copies, int clip_count);
+
 float posture_distance(std::span<const float> a, std::span<const float> b);
 
 // Thinning exactly as METHOD.md §1: the first key is `first_key`; every posture within

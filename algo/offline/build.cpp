@@ -24,9 +24,17 @@ Result<Graph> build_graph(std::span<const Motion> clips, const CameraModel& cam,
   if (set.size() == 0) return Error{"the clips hold no frames"};
 
   const int tpose = find_tpose(set);
-  const std::vector<int> nodes = thin_postures(set, opt.node_threshold, tpose, [&](int d, int t) {
+  std::vector<int> nodes = thin_postures(set, opt.node_threshold, tpose, [&](int d, int t) {
     if (progress) progress("thinning", d, t);
   });
+  if (opt.yaw_copies > 1) {
+    // The source postures' nodes, then the same nodes turned (copy k of posture p is k * n + p).
+    const int n0 = set.size();
+    if (Status s = add_turned_copies(set, opt.yaw_copies, static_cast<int>(clips.size())); !s) return Error{s.error()};
+    const std::size_t m0 = nodes.size();
+    for (int k = 1; k < opt.yaw_copies; ++k)
+      for (std::size_t i = 0; i < m0; ++i) nodes.push_back(nodes[i] + k * n0);
+  }
   if (progress) progress("edges", 0, 1);
   auto adj = threshold_edges(set, nodes, opt.edge_threshold);
   if (opt.max_degree > 0) bound_degree(set, nodes, opt.max_degree, adj);

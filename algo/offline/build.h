@@ -25,6 +25,11 @@ struct BuildOptions {
   double node_threshold = 0.25;  // metres, over the whole posture vector
   double edge_threshold = 1.2;
   int max_degree = 16;  // > 0: the k nearest within the edge threshold plus temporal edges; 0: all
+  // Yaw augmentation: N > 1 adds every node also turned about the vertical by k * 360 / N
+  // degrees (k = 1 .. N-1; 2: facing the other way), so a graph built from clips that mostly
+  // face one way holds the same postures facing every way, and heading twins are exact (with N
+  // even). The source postures are thinned first, the copies added after: N times the nodes.
+  int yaw_copies = 1;
   CanonicalSize canonical{32, 48};
   int threads = 0;  // 0: hardware concurrency
 };

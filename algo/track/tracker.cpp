@@ -346,25 +346,6 @@ bool nearest_rotation(Mat3& m) noexcept {
   return true;
 }
 
-// R = R_a0(x0) R_a1(x1) R_a2(x2) (BVH order, three different axes) back to the three angles,
-// degrees; of the two solutions, the one nearer `near` (wrapped differences).
-std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, const std::array<double, 3>& near) {
-  const int i = ax[0], j = ax[1], k = ax[2];
-  const double sg = (j - i + 3) % 3 == 1 ? 1.0 : -1.0;  // an even permutation of x, y, z
-  const double b = std::asin(std::clamp(sg * r.m[i][k], -1.0, 1.0));
-  const double a = std::atan2(-sg * r.m[j][k], r.m[k][k]);
-  const double c = std::atan2(-sg * r.m[i][j], r.m[i][i]);
-  const std::array<double, 3> one{rad2deg(a), rad2deg(b), rad2deg(c)};
-  const std::array<double, 3> two{one[0] + 180, 180 - one[1], one[2] + 180};
-  auto far = [&](const std::array<double, 3>& e) {
-    double d = 0;
-    for (int q = 0; q < 3; ++q) d += std::fabs(std::remainder(e[q] - near[q], 360.0));
-    return d;
-  };
-  std::array<double, 3> best = far(two) < far(one) ? two : one;
-  for (int q = 0; q < 3; ++q) best[q] = near[q] + std::remainder(best[q] - near[q], 360.0);
-  return best;
-}
 }  // namespace
 
 void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) noexcept {
