@@ -242,6 +242,32 @@ TEST(GraphFile, PartLabelsAndTwinsRoundTrip) {
   EXPECT_FALSE(make_graph(bad).ok());
 }
 
+// Versions 1 and 2 list every edge at both ends; a list out of order is refused (the tracker's
+// step test is a binary search over it), naming the node.
+TEST(GraphFile, RefusesAVersionTwoEdgeListOutOfOrder) {
+  const GraphContents c = test::small_contents(5, {8, 12});  // node 0's neighbours: 1 and 4
+  auto g = make_graph(c, 2);
+  ASSERT_TRUE(g.ok()) << g.error();
+  std::vector<std::uint8_t> b(g->bytes().begin(), g->bytes().end());
+  std::uint32_t id = 0;
+  std::uint64_t adj_at = 0;
+  std::memcpy(&id, b.data() + 64 + 9 * 24, 4);  // version 2's tenth section is ADJ
+  ASSERT_EQ(id, 10u);
+  std::memcpy(&adj_at, b.data() + 64 + 9 * 24 + 8, 8);
+  std::uint32_t first[2];
+  std::memcpy(first, b.data() + adj_at, 8);
+  ASSERT_EQ(first[0], 1u);
+  ASSERT_EQ(first[1], 4u);
+  std::swap(first[0], first[1]);
+  std::memcpy(b.data() + adj_at, first, 8);
+  const std::uint64_t crc = test_crc32(b.data() + 64, b.size() - 64);
+  std::memcpy(b.data() + 32, &crc, 8);
+  auto r = Graph::from_bytes(b, "v2.pgraph");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("v2.pgraph"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("node 0 is not in ascending order"), std::string::npos) << r.error();
+}
+
 TEST(GraphFile, ReadsVersionOneFiles) {
   // A version-1 file is version 2 without the PARTS and TWINS sections.
   const GraphContents c = test::small_contents(5, {8, 12});

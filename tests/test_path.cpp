@@ -1,6 +1,7 @@
 // Path selection by dynamic programming, checked against brute-force enumeration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "algo/track/path.h"
@@ -28,14 +29,27 @@ SmallGraph random_graph(int n, double p, std::mt19937& rng) {
   }
   return g;
 }
-
-bool adjacent_or_same(const AdjacencyView& g, std::uint32_t a, std::uint32_t b) {
-  if (a == b) return true;
-  for (std::uint32_t u : g.neighbours(static_cast<int>(a)))
-    if (u == b) return true;
-  return false;
-}
 }  // namespace
+
+// The step rule the path, the brute force and the tracker's temporal blend all use: a binary
+// search over the sorted neighbour list, checked against a plain scan of it.
+TEST(PathSelection, AdjacentOrSameIsTheClosedNeighbourhood) {
+  std::mt19937 rng(11);
+  int yes = 0, no = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const SmallGraph g = random_graph(2 + trial % 9, 0.3, rng);
+    const AdjacencyView v = g.view();
+    for (int a = 0; a < v.node_count(); ++a)
+      for (int b = 0; b < v.node_count(); ++b) {
+        const auto l = v.neighbours(a);
+        const bool expect = a == b || std::find(l.begin(), l.end(), static_cast<std::uint32_t>(b)) != l.end();
+        EXPECT_EQ(v.adjacent_or_same(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b)), expect) << a << "-" << b;
+        (expect ? yes : no) += 1;
+      }
+  }
+  EXPECT_GT(yes, 100);  // both answers are exercised
+  EXPECT_GT(no, 100);
+}
 
 TEST(PathSelection, MatchesBruteForceOnRandomSmallGraphs) {
   std::mt19937 rng(7);
@@ -63,11 +77,11 @@ TEST(PathSelection, MatchesBruteForceOnRandomSmallGraphs) {
       ++compared;
       EXPECT_EQ(r.total, brute) << "trial " << trial;
       // The path is feasible and its scores add up to the total.
-      EXPECT_TRUE(adjacent_or_same(g.view(), static_cast<std::uint32_t>(start), path[0]));
+      EXPECT_TRUE(g.view().adjacent_or_same(static_cast<std::uint32_t>(start), path[0]));
       std::int64_t sum = 0;
       for (int k = 0; k < frames; ++k) {
         if (k) {
-          EXPECT_TRUE(adjacent_or_same(g.view(), path[k - 1], path[k]));
+          EXPECT_TRUE(g.view().adjacent_or_same(path[k - 1], path[k]));
         }
         bool found = false;
         for (const Scored& s : st[k])

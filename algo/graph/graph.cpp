@@ -463,9 +463,12 @@ Status Graph::parse(const std::string& name) {
     for (std::uint32_t k = off[i]; k < off[i + 1]; ++k) {
       if (adj[k] >= n || adj[k] == i)
         return fail(name, "edge list of node " + std::to_string(i) + " names an invalid node");
-      // Version 3 lists each edge once, at its lower end, in ascending order.
+      // Version 3 lists each edge once, at its lower end, in ascending order; versions 1 and 2 at
+      // both ends, also ascending (the tracker's step test is a binary search).
       if (v3 && (adj[k] < i || (k > off[i] && adj[k] <= adj[k - 1])))
         return fail(name, "ADJ: edge list of node " + std::to_string(i) + " is not ascending above the node");
+      if (!v3 && k > off[i] && adj[k] <= adj[k - 1])
+        return fail(name, "ADJ: edge list of node " + std::to_string(i) + " is not in ascending order");
     }
   if (v3) {
     if (Status s = derive(name, p + secs[kChannels].off, p + secs[kChannelRange].off, off, adj); !s) return s;

@@ -238,10 +238,7 @@ PathResult PathSelector::best_path(const AdjacencyView& g, int start,
 namespace {
 // v is u itself or one of its neighbours (u < 0: anything goes).
 bool in_closed_neighbourhood(const AdjacencyView& g, int u, int v) {
-  if (u < 0 || u == v) return true;
-  for (std::uint32_t w : g.neighbours(u))
-    if (static_cast<int>(w) == v) return true;
-  return false;
+  return u < 0 || g.adjacent_or_same(static_cast<std::uint32_t>(u), static_cast<std::uint32_t>(v));
 }
 
 std::int64_t turn_cost(const HeadingCost& t, int a, int b) {

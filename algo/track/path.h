@@ -2,6 +2,7 @@
 // Path selection (METHOD.md §2): over a window of frames, the path through the graph (staying
 // on a node allowed) whose mean similarity to the frames is highest, computed exactly by
 // dynamic programming over the frames' candidate states.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -17,6 +18,13 @@ struct AdjacencyView {
   int node_count() const { return static_cast<int>(offsets.size()) - 1; }
   std::span<const std::uint32_t> neighbours(int v) const {
     return adj.subspan(offsets[v], offsets[v + 1] - offsets[v]);
+  }
+  // b is a itself or one of its neighbours: the rule for one step of a path. Neighbour lists are
+  // in ascending order (the graph file guarantees it), so this is a binary search.
+  bool adjacent_or_same(std::uint32_t a, std::uint32_t b) const noexcept {
+    if (a == b) return true;
+    const auto l = neighbours(static_cast<int>(a));
+    return std::binary_search(l.begin(), l.end(), b);
   }
 };
 AdjacencyView adjacency_of(const Graph& g);

@@ -235,13 +235,6 @@ void Tracker::choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) con
   }
 }
 
-bool Tracker::adjacent_or_same(std::uint32_t a, std::uint32_t b) const noexcept {
-  if (a == b) return true;
-  for (std::uint32_t u : adj_.neighbours(static_cast<int>(a)))
-    if (u == b) return true;
-  return false;
-}
-
 // The output blend of the committed frame (out.frame, out.node; `now` its candidate blend), with
 // `future` frames of the tentative path (path_[1 ..]) after it: TrackerOptions::temporal.
 void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out) noexcept {
@@ -267,7 +260,7 @@ void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out
   auto kernel = [k](int d) { return static_cast<double>(k + 1 - d) / (k + 1); };
   const std::uint8_t h = heading_[out.node];
   const Past& prev = past_[static_cast<std::size_t>((out.frame + kMaxTemporal - 1) % kMaxTemporal)];
-  const bool continues = !out.jumped && prev.frame == out.frame - 1 && adjacent_or_same(prev.node, out.node);
+  const bool continues = !out.jumped && prev.frame == out.frame - 1 && adj_.adjacent_or_same(prev.node, out.node);
   if (k == 0) {
     out.blend_count = now.count;
     for (int j = 0; j < now.count; ++j)
@@ -278,7 +271,7 @@ void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out
     FrameBlend fb;
     for (int d = 1; d <= std::min(k, future); ++d) {
       const std::uint32_t v = path_[static_cast<std::size_t>(d)];
-      if (!adjacent_or_same(path_[static_cast<std::size_t>(d - 1)], v) || HeadingCost::flipped(heading_[v], h)) break;
+      if (!adj_.adjacent_or_same(path_[static_cast<std::size_t>(d - 1)], v) || HeadingCost::flipped(heading_[v], h)) break;
       if (opt_.temporal_candidates) {
         choose_blend(slot(d), v, fb);
       } else {

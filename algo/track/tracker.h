@@ -184,7 +184,6 @@ class Tracker {
   };
   void choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) const noexcept;
   void temporal_blend(const FrameBlend& now, int future, TrackOutput& out) noexcept;
-  bool adjacent_or_same(std::uint32_t a, std::uint32_t b) const noexcept;
 
   const Graph& g_;
   TrackerOptions opt_;
