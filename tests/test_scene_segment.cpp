@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "algo/core/units.h"
+#include "algo/mocap/motion_gen.h"
+#include "algo/offline/clip_renderer.h"
 #include "algo/offline/render.h"
 #include "algo/offline/scene.h"
 #include "algo/vision/plate.h"
@@ -46,6 +49,13 @@ class SceneTest : public ::testing::Test {
     Image8 down, down_parts;
     SilhouetteRenderer(model, CameraModel{}).render(test::rest_points(s), down, &down_parts);
     compose_scene(down, &down_parts, so, frame, truth);
+  }
+  // IoU of the segmenter under o on frame (BGR), or on nv when given, against truth.
+  double iou_of(const SegmentOptions& o, const Nv12Image* nv) {
+    Segmenter seg(640, 480, o);
+    Silhouette sil;
+    EXPECT_TRUE(seg.segment(nv ? nv->view() : frame.view_bgr(), sil));
+    return mask_iou(sil.mask, truth);
   }
   Image8 mask, parts, frame, truth;
   Rect box, chair;
@@ -127,7 +137,8 @@ TEST_F(SceneTest, MotionBlurredEdgesAreCutNearHalfCoverage) {
 // Motion blur with the arms down: the narrow gaps between the arms and the body and between the
 // legs, blurred, hold no pure screen, and the blurred red shirt and purple trousers are a dull
 // colour the key calls sure person. A pixel on the line between the screen and the person is
-// their mixture, cut at half, sure person or not; with the rule off the gaps are kept whole.
+// their mixture, cut at half, sure person or not; with the rule off the gaps are kept whole
+// (rule off: neither mix_person nor gap_mix, which cuts some of them by default, below).
 TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
   SceneOptions so;
   so.motion_blur = 12;
@@ -137,10 +148,8 @@ TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
   auto iou = [&](bool rule, bool nv12) {
     SegmentOptions o;
     o.mix_person = rule;
-    Segmenter seg(640, 480, o);
-    Silhouette sil;
-    EXPECT_TRUE(seg.segment(nv12 ? nv.view() : frame.view_bgr(), sil));
-    return mask_iou(sil.mask, truth);
+    o.gap_mix = rule;
+    return iou_of(o, nv12 ? &nv : nullptr);
   };
   const double bgr = iou(true, false), yuv = iou(true, true), bgr_off = iou(false, false), yuv_off = iou(false, true);
   std::printf("blurred, arms down: BGR %.3f (rule off %.3f), NV12 %.3f (%.3f)\n", bgr, bgr_off, yuv, yuv_off);
@@ -148,6 +157,58 @@ TEST_F(SceneTest, BlurredGapsAreCutAsMixtures) {
   EXPECT_GE(yuv, 0.90);
   EXPECT_GT(bgr, bgr_off + 0.02);
   EXPECT_GE(yuv, yuv_off);
+}
+
+// The same blurred gaps with the default options (no mix_person): a gap's uncertain blocks,
+// with no sure background within 8 blocks, take the screen's end farther away, and sure-person
+// fringe pixels on a ramp towards the screen are cut when they lie on the mixture's line
+// (SegmentOptions::gap_mix). With it off the gaps stay person.
+TEST_F(SceneTest, BlurredGapsAreCutByDefault) {
+  SceneOptions so;
+  so.motion_blur = 12;
+  compose_arms_down(so);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  auto iou = [&](bool gap, bool nv12) {
+    SegmentOptions o;
+    o.gap_mix = gap;
+    return iou_of(o, nv12 ? &nv : nullptr);
+  };
+  const double bgr = iou(true, false), yuv = iou(true, true), bgr_off = iou(false, false), yuv_off = iou(false, true);
+  std::printf("blurred, arms down, default: BGR %.3f (gap_mix off %.3f), NV12 %.3f (%.3f)\n", bgr, bgr_off, yuv, yuv_off);
+  EXPECT_GE(bgr, 0.93);  // 0.937
+  EXPECT_GE(yuv, 0.925);  // 0.930
+  EXPECT_GT(bgr, bgr_off + 0.015);  // 0.913 off
+  EXPECT_GT(yuv, yuv_off + 0.01);   // 0.913 off
+}
+
+// A squat on a blue screen: purple trousers (uncertain by the key) below a red shirt are a colour
+// on the line from the screen to the shirt, with screen within 16 blocks beside the hips and
+// between the knees. Only a gap (less screen-like blocks on both sides) takes the far screen end:
+// the waist is not one, so the legs are not cut off at the belt (a far search without that test
+// kept the upper body alone, IoU 0.52).
+TEST_F(SceneTest, SquatOnABlueScreenKeepsItsLegs) {
+  const Skeleton skel = make_cmu_like_skeleton();
+  GenOptions g;
+  g.seed = 6;
+  const Motion m = generate_motion(MotionKind::Squat, g);
+  std::vector<Vec3> points(2 * skel.joints.size());
+  pose_points(skel, m.frame(240), kCmuMetresPerUnit * 0.9, points);
+  Image8 squat, squat_parts;
+  SilhouetteRenderer(BodyModel(skel), CameraModel{}).render(points, squat, &squat_parts);
+  SceneOptions so;
+  so.screen_bgr[0] = 190, so.screen_bgr[1] = 90, so.screen_bgr[2] = 35;
+  so.seed = 519;
+  compose_scene(squat, &squat_parts, so, frame, truth);
+  Nv12Image nv;
+  bgr_to_nv12(frame, nv);
+  for (const bool nv12 : {false, true}) {
+    Segmenter seg(640, 480);
+    Silhouette sil;
+    ASSERT_TRUE(seg.segment(nv12 ? nv.view() : frame.view_bgr(), sil)) << nv12;
+    std::printf("blue screen squat (%s): IoU %.3f\n", nv12 ? "NV12" : "BGR", mask_iou(sil.mask, truth));
+    EXPECT_GE(mask_iou(sil.mask, truth), 0.93) << nv12;
+  }
 }
 
 TEST_F(SceneTest, DarkAndBluishScreensAreEstimatedFromTheFrame) {

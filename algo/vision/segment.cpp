@@ -1373,8 +1373,9 @@ void Segmenter::flat_test(Neighbours& nb) noexcept {
 void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   nb.mix_done = true;
   const int bx = nb.bx, by = nb.by;
-  // Beyond kMixReach only inside refine()'s blocks (the person's box), which the region holds.
-  const int reach = opt_.mix_person ? std::max<int>(kMixReach, opt_.mix_reach) : kMixReach;
+  // Beyond kMixReach only inside refine()'s blocks (the person's box), which the region holds,
+  // and without mix_person only for a gap block (gap_mix).
+  const int reach = opt_.mix_person || opt_.gap_mix ? std::max<int>(kMixReach, opt_.mix_reach) : kMixReach;
   // Per direction (+x, -x, +y, -y): the last step k inside the frame, and inside the window
   // beyond kMixReach (the block is in the window), and the step between the blocks' classes.
   const int last[4] = {std::min({reach, cw_ - 1 - bx, std::max(kMixReach, win_x1_ - bx)}),
@@ -1395,6 +1396,8 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   }
   nb.mix = false;
   if (db > reach) return;
+  const bool far = db > kMixReach;
+  if (far && !opt_.mix_person && !gap_block(bx, by)) return;
   static constexpr int kDir[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   const std::size_t jb = plane_index(bx + db * kDir[dir][0], by + db * kDir[dir][1]);
   nb.b[0] = by_[jb], nb.b[1] = bu_[jb], nb.b[2] = bv_[jb];
@@ -1402,7 +1405,8 @@ void Segmenter::mix_ends(Neighbours& nb) const noexcept {
   {  // away from the screen
     const int o = dir ^ 1, dx = kDir[o][0], dy = kDir[o][1];
     const std::uint8_t* q = self;
-    for (int k = 1; k <= last[o]; ++k) {
+    const int lo = far || opt_.mix_person ? last[o] : std::min(last[o], kMixReach);
+    for (int k = 1; k <= lo; ++k) {
       const int c = *(q += step[o]);
       if (c == 0) break;
       if (c != 2) continue;
@@ -1429,6 +1433,44 @@ bool Segmenter::mixed_block(int bx, int by) const noexcept {
     if (bx + r < cw_ && row[bx + r] < a) return true;
     if (by - r >= 0 && row[bx - r * s] < a) return true;
     if (by + r < ch_ && row[bx + r * s] < a) return true;
+  }
+  return false;
+}
+
+// The chroma along the screen's direction of block (bx, by)'s planes.
+std::int32_t Segmenter::along_at(int bx, int by) const noexcept {
+  const std::size_t j = plane_index(bx, by);
+  return ku_ * (bu_[j] - 128) + kv_ * (bv_[j] - 128);
+}
+
+// Is block (bx, by) on a chroma ramp towards the screen: more screen-like than a block two or
+// four blocks away along its row or column by more than four sigma of the screen's noise (an
+// edge, blurred)? mixed_block()'s test (there over along_, made for the whole box), from the
+// planes for the few blocks that ask (Neighbours::ramp).
+bool Segmenter::ramp_block(int bx, int by) const noexcept {
+  const std::int32_t a = along_at(bx, by) - std::max(noise_, std::int32_t{4 << 8});
+  for (int r = 2; r <= 4; r += 2)
+    if ((bx - r >= 0 && along_at(bx - r, by) < a) || (bx + r < cw_ && along_at(bx + r, by) < a) ||
+        (by - r >= 0 && along_at(bx, by - r) < a) || (by + r < ch_ && along_at(bx, by + r) < a))
+      return true;
+  return false;
+}
+
+// Is block (bx, by) a narrow gap (between the legs, beside an arm), blurred: more screen-like,
+// by the same margin, than a block 2, 4 or 6 (kGapReach) blocks away on both sides of its row
+// or of its column?
+bool Segmenter::gap_block(int bx, int by) const noexcept {
+  const std::int32_t a = along_at(bx, by) - std::max(noise_, std::int32_t{4 << 8});
+  bool l = false, r = false, u = false, d = false;
+  for (int k = 2; k <= kGapReach; k += 2) {
+    l = l || (bx - k >= 0 && along_at(bx - k, by) < a);
+    r = r || (bx + k < cw_ && along_at(bx + k, by) < a);
+    if (l && r) return true;
+  }
+  for (int k = 2; k <= kGapReach; k += 2) {
+    u = u || (by - k >= 0 && along_at(bx, by - k) < a);
+    d = d || (by + k < ch_ && along_at(bx, by + k) < a);
+    if (u && d) return true;
   }
   return false;
 }
@@ -1464,6 +1506,8 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
   const bool yuv = !(f.format == PixelFormat::BGR24 || f.format == PixelFormat::RGB24);
   int k = 1;
   bool lean = false;
+  std::int32_t along_k = 0;  // the chroma along the screen the key's class came from (when chosen)
+  bool chosen = false;
   if (screen_.valid) {
     if (!yuv) {
       k = key_class(yy, uu, vv);
@@ -1499,9 +1543,11 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
       }
       const std::size_t bj = bn < 0 ? bi : nb.j[bn];
       if (yuv) uu = bu_[bj], vv = bv_[bj];
+      chosen = true;
       if (bn < 0) {
         k = key_class(yy, bu_[bj], bv_[bj]);
         lean = k == 1 && key_leans_screen(yy, bu_[bj], bv_[bj]);
+        along_k = ku_ * (bu_[bj] - 128) + kv_ * (bv_[bj] - 128);
       } else {  // key_class() and key_leans_screen() from the neighbour's chroma terms
         const std::int32_t along = nb.along[bn], yb = std::max(yy - 16, 12);
         const int hue = nb.hue[bn];
@@ -1512,24 +1558,34 @@ int Segmenter::pixel_class(const FrameView& f, int x, int y, Neighbours& nb) noe
         else
           k = 1;
         lean = k == 1 && along >= lean_limit(yb) && (hue & 4) && yy <= y_unsure_;
+        along_k = along;
       }
     }
   }
-  if ((k == 1 || (k == 2 && opt_.mix_person)) && !nb.flat_done) flat_test(nb);
+  // gap_mix: a sure-person pixel whose chroma leans to the screen's side, on a ramp towards it.
+  bool fringe = k == 2 && opt_.mix_person;
+  if (k == 2 && !opt_.mix_person && opt_.gap_mix) {
+    if (!chosen) along_k = ku_ * (uu - 128) + kv_ * (vv - 128);
+    if (along_k >= 0) {
+      if (nb.ramp < 0) nb.ramp = ramp_block(nb.bx, nb.by);
+      fringe = nb.ramp;
+    }
+  }
+  if ((k == 1 || fringe) && !nb.flat_done) flat_test(nb);
   if (k == 1 && nb.flat) lean = false;  // not a mixture: the key's uncertain class stands
-  const bool mixable = (opt_.mix_person ? k != 0 : k == 1) && !nb.flat;
+  const bool mixable = (k == 1 || fringe) && !nb.flat;
   if (mixable && !nb.mix_done) mix_ends(nb);
   if (mixable && nb.mix) {
     // A mixture (an edge, motion blur) of the screen and the person beside it: its colour's
-    // share along the line from the one to the other decides, cut at half. With mix_person,
-    // only a colour on that line (within the noise) is such a mixture: another part of the
-    // person (skin beside a sleeve) keeps the key's class.
+    // share along the line from the one to the other decides, cut at half. A sure-person pixel
+    // (mix_person, gap_mix's fringe) is such a mixture only when its colour is on that line
+    // (within the noise): another part of the person (skin beside a sleeve) keeps the key's class.
     const int fy = nb.f[0] - nb.b[0], fu = nb.f[1] - nb.b[1], fv = nb.f[2] - nb.b[2];
     const int cy = yy - nb.b[0], cu = uu - nb.b[1], cv = vv - nb.b[2];
     const int dot = cy * fy + cu * fu + cv * fv, dd = fy * fy + fu * fu + fv * fv;
     // distance^2 from the line x |d|^2 = |c|^2 |d|^2 - dot^2
     const std::int64_t off = static_cast<std::int64_t>(cy * cy + cu * cu + cv * cv) * dd - static_cast<std::int64_t>(dot) * dot;
-    if (!opt_.mix_person || off <= line_r2_ * dd) lean = 2 * dot < dd;
+    if (!(opt_.mix_person || k == 2) || off <= line_r2_ * dd) lean = 2 * dot < dd;
   }
   if (lean) k = 0;  // at full resolution uncertain pixels are cut at the midpoint
   if (!plate_ || plate_state_ != PlateState::InUse || k == 0 || (k == 1 && nb.mix)) return k;
@@ -1626,6 +1682,7 @@ void Segmenter::refine(const FrameView& f, std::int32_t nk, std::int32_t ng, int
       if (!inner) {  // neighbours() on the first pixel that needs them (BGR: an uncertain one)
         nb.bx = bx, nb.by = by, nb.n = -1, nb.bi = plane_index(bx, by), nb.bo = static_cast<std::size_t>(by) * cw_ + bx;
         nb.mix_done = nb.flat_done = false;  // flat_test(), then mix_ends(), on the first pixel that needs them
+        nb.ramp = -1;
       }
       bool any = false;
       for (int y = y0; y <= y1; ++y)

@@ -51,6 +51,17 @@ struct SegmentOptions {
   // with purple trousers loses (0.91 -> 0.86): docs/segmentation.md.
   bool mix_person = false;
   int mix_reach = 16;
+  // Blurred narrow gaps and fringes, without mix_person's cost (on by default). An uncertain
+  // pixel with no sure-background block within 8 blocks is a mixture too when its block is a
+  // gap: more screen-like than a block up to 6 blocks away on both sides of its row or column
+  // (a narrow gap between the legs or beside an arm, blurred, holds no pure screen); the screen's
+  // end is then searched up to mix_reach blocks away within the person's box. And a sure-person
+  // pixel whose chroma leans to the screen's side, in a block more screen-like than one on any
+  // side (a blurred edge's ramp), is a mixture when it lies on the line between the screen and
+  // the person within the noise. A uniform colour next to the screen (purple trousers on a blue
+  // screen) is neither. A 12-px motion blur's worst held-out frame: 0.860 -> 0.914 IoU (BGR),
+  // 0.867 -> 0.903 (NV12), for about 6 % more instructions: docs/segmentation.md.
+  bool gap_mix = true;
   int min_person_pixels = 400;  // smaller components are noise; none left -> no person
   int max_hole_pixels = 600;    // background islands inside the person up to this are filled
   bool denoise = true;          // 3x3 majority (sure = 1, uncertain = 1/2) before labelling
@@ -175,13 +186,19 @@ class Segmenter {
     // screen and the person but a colour of its own (dull purple on a blue screen, spill on
     // light cloth), and it keeps the key's class (no lean, no mixture cut).
     bool flat = false, flat_done = false;
+    // ramp_block() of the block, -1 until a pixel needs it.
+    int ramp = -1;
   };
+  static constexpr int kGapReach = 6;  // gap_block(): blocks 2, 4, 6 away
   static constexpr int kFlatSigmas = 6;
   std::int32_t flat_span_ = 0;  // kFlatSigmas x the screen's noise (x 256)
   static constexpr int kMixReach = 8;
   int win_x0_ = 0, win_y0_ = 0, win_x1_ = -1, win_y1_ = -1;  // refine()'s blocks: the far mixture search
   std::int64_t line_r2_ = 0;  // a mixture's squared distance from its line, bound (x 1)
   bool mixed_block(int bx, int by) const noexcept;
+  std::int32_t along_at(int bx, int by) const noexcept;
+  bool ramp_block(int bx, int by) const noexcept;
+  bool gap_block(int bx, int by) const noexcept;
   void make_along(int bx0, int by0, int bx1, int by1) noexcept;
   std::vector<std::int32_t> along_;  // mix_person: per block, chroma along the screen (make_along())
   void neighbours(int bx, int by, Neighbours& nb) noexcept;
