@@ -235,13 +235,6 @@ void Tracker::choose_blend(const Slot& s, std::uint32_t ref, FrameBlend& fb) con
   }
 }
 
-bool Tracker::adjacent_or_same(std::uint32_t a, std::uint32_t b) const noexcept {
-  if (a == b) return true;
-  for (std::uint32_t u : adj_.neighbours(static_cast<int>(a)))
-    if (u == b) return true;
-  return false;
-}
-
 // The output blend of the committed frame (out.frame, out.node; `now` its candidate blend), with
 // `future` frames of the tentative path (path_[1 ..]) after it: TrackerOptions::temporal.
 void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out) noexcept {
@@ -267,7 +260,7 @@ void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out
   auto kernel = [k](int d) { return static_cast<double>(k + 1 - d) / (k + 1); };
   const std::uint8_t h = heading_[out.node];
   const Past& prev = past_[static_cast<std::size_t>((out.frame + kMaxTemporal - 1) % kMaxTemporal)];
-  const bool continues = !out.jumped && prev.frame == out.frame - 1 && adjacent_or_same(prev.node, out.node);
+  const bool continues = !out.jumped && prev.frame == out.frame - 1 && adj_.adjacent_or_same(prev.node, out.node);
   if (k == 0) {
     out.blend_count = now.count;
     for (int j = 0; j < now.count; ++j)
@@ -278,7 +271,7 @@ void Tracker::temporal_blend(const FrameBlend& now, int future, TrackOutput& out
     FrameBlend fb;
     for (int d = 1; d <= std::min(k, future); ++d) {
       const std::uint32_t v = path_[static_cast<std::size_t>(d)];
-      if (!adjacent_or_same(path_[static_cast<std::size_t>(d - 1)], v) || HeadingCost::flipped(heading_[v], h)) break;
+      if (!adj_.adjacent_or_same(path_[static_cast<std::size_t>(d - 1)], v) || HeadingCost::flipped(heading_[v], h)) break;
       if (opt_.temporal_candidates) {
         choose_blend(slot(d), v, fb);
       } else {
@@ -346,25 +339,6 @@ bool nearest_rotation(Mat3& m) noexcept {
   return true;
 }
 
-// R = R_a0(x0) R_a1(x1) R_a2(x2) (BVH order, three different axes) back to the three angles,
-// degrees; of the two solutions, the one nearer `near` (wrapped differences).
-std::array<double, 3> euler_of(const Mat3& r, const std::array<int, 3>& ax, const std::array<double, 3>& near) {
-  const int i = ax[0], j = ax[1], k = ax[2];
-  const double sg = (j - i + 3) % 3 == 1 ? 1.0 : -1.0;  // an even permutation of x, y, z
-  const double b = std::asin(std::clamp(sg * r.m[i][k], -1.0, 1.0));
-  const double a = std::atan2(-sg * r.m[j][k], r.m[k][k]);
-  const double c = std::atan2(-sg * r.m[i][j], r.m[i][i]);
-  const std::array<double, 3> one{rad2deg(a), rad2deg(b), rad2deg(c)};
-  const std::array<double, 3> two{one[0] + 180, 180 - one[1], one[2] + 180};
-  auto far = [&](const std::array<double, 3>& e) {
-    double d = 0;
-    for (int q = 0; q < 3; ++q) d += std::fabs(std::remainder(e[q] - near[q], 360.0));
-    return d;
-  };
-  std::array<double, 3> best = far(two) < far(one) ? two : one;
-  for (int q = 0; q < 3; ++q) best[q] = near[q] + std::remainder(best[q] - near[q], 360.0);
-  return best;
-}
 }  // namespace
 
 void blend_channels(const Graph& g, const TrackOutput& o, std::span<float> out) noexcept {
