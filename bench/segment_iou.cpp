@@ -77,6 +77,10 @@ std::vector<Condition> conditions() {
   add("dark_skin_light_clothes", true, [](SceneOptions& s) {
     s.skin_bgr[0] = 45, s.skin_bgr[1] = 65, s.skin_bgr[2] = 105, s.light_clothes = true, s.spill = 0.3;
   });
+  // Motion blur at lengths and on clothes the gap rule was not chosen on.
+  add("motion_blur_6px", true, [](SceneOptions& s) { s.motion_blur = 6; });
+  add("motion_blur_20px", true, [](SceneOptions& s) { s.motion_blur = 20; });
+  add("motion_blur_12px_light_clothes", true, [](SceneOptions& s) { s.motion_blur = 12, s.light_clothes = true, s.spill = 0.3; });
   add("light_skin_black_clothes", true, [](SceneOptions& s) {
     s.skin_bgr[0] = 175, s.skin_bgr[1] = 195, s.skin_bgr[2] = 240, s.spill = 0.15;
     s.shirt_bgr[0] = s.shirt_bgr[1] = s.shirt_bgr[2] = 30, s.trousers_bgr[0] = 35, s.trousers_bgr[1] = s.trousers_bgr[2] = 30;
